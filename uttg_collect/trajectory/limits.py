@@ -1,0 +1,91 @@
+"""Per-joint kinematic limits shared by every trajectory method.
+
+URDFs give position and velocity limits only; acceleration and jerk come from the robot's parameter file.
+Arrays are plain ``(J,)`` float arrays in the robot's joint order (Ruckig's convention: limits as arrays).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class LimitsError(ValueError):
+    """Limits that cannot be used for planning (wrong shape, non-positive, lower > upper)."""
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Position, velocity, acceleration and jerk limits, one entry per joint (SI units).
+
+    ``velocity``/``acceleration``/``jerk`` are magnitudes (> 0, ``inf`` allowed = unlimited).
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    names: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        arrays = {}
+        for key in ("lower", "upper", "velocity", "acceleration", "jerk"):
+            value = np.atleast_1d(np.asarray(getattr(self, key), dtype=float)).copy()
+            value.setflags(write=False)
+            arrays[key] = value
+            object.__setattr__(self, key, value)
+        n = arrays["lower"].shape[0]
+        for key, value in arrays.items():
+            if value.shape != (n,):
+                raise LimitsError(f"JointLimits.{key} has shape {value.shape}, expected ({n},) like 'lower'")
+            if np.isnan(value).any():
+                raise LimitsError(f"JointLimits.{key} contains NaN; give a number or inf for 'unlimited'")
+        if np.any(arrays["lower"] > arrays["upper"]):
+            bad = np.flatnonzero(arrays["lower"] > arrays["upper"]).tolist()
+            raise LimitsError(f"JointLimits: lower > upper for joints {bad}; swap or fix the position limits")
+        for key in ("velocity", "acceleration", "jerk"):
+            if np.any(arrays[key] <= 0):
+                bad = np.flatnonzero(arrays[key] <= 0).tolist()
+                raise LimitsError(f"JointLimits.{key} must be > 0 (use inf for unlimited); bad joints {bad}")
+        if self.names and len(self.names) != n:
+            raise LimitsError(f"JointLimits.names has {len(self.names)} entries for {n} joints")
+        object.__setattr__(self, "names", tuple(self.names))
+
+    @property
+    def num_joints(self) -> int:
+        return int(self.lower.shape[0])
+
+    @classmethod
+    def unlimited(cls, num_joints: int) -> JointLimits:
+        """No limits at all: useful for pure-math tests and as a neutral default."""
+        inf = np.full(num_joints, np.inf)
+        return cls(lower=-inf, upper=inf, velocity=inf, acceleration=inf, jerk=inf)
+
+    def scaled(self, velocity: float = 1.0, acceleration: float = 1.0, jerk: float = 1.0) -> JointLimits:
+        """Limits multiplied by the parameter file's ``max_*_factor`` values (UTTG's maxVel/Acc/JerkFactor)."""
+        for name, factor in (("velocity", velocity), ("acceleration", acceleration), ("jerk", jerk)):
+            if not factor > 0:
+                raise LimitsError(f"{name} scale factor must be > 0, got {factor}")
+        return JointLimits(
+            lower=self.lower,
+            upper=self.upper,
+            velocity=self.velocity * velocity,
+            acceleration=self.acceleration * acceleration,
+            jerk=self.jerk * jerk,
+            names=self.names,
+        )
+
+    def subset(self, indices: list[int] | np.ndarray) -> JointLimits:
+        """Limits of a subset of joints, in the given order."""
+        idx = np.asarray(indices, dtype=int)
+        names = tuple(self.names[i] for i in idx) if self.names else ()
+        return JointLimits(
+            self.lower[idx], self.upper[idx], self.velocity[idx], self.acceleration[idx], self.jerk[idx], names
+        )
+
+    def clip_position(self, q: np.ndarray) -> tuple[np.ndarray, int]:
+        """Clip ``q`` into ``[lower, upper]``; returns the clipped copy and how many joints were out of range."""
+        clipped = np.clip(q, self.lower, self.upper)
+        return clipped, int(np.count_nonzero(clipped != q))
