@@ -1,0 +1,1 @@
+../../uttg_collect/robots/configs/aloha.yaml

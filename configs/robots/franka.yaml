@@ -1,0 +1,1 @@
+../../uttg_collect/robots/configs/franka.yaml

@@ -1,0 +1,144 @@
+"""Offline stream benchmark: re-sample a recorded operator stream, run a method on a simulated clock, score it.
+
+The native-rate recording is the reference ("true operator motion"). A method sees it as a device polled
+at ``rate_in`` would deliver it (the latest native sample at each poll, optionally delayed and jittered) and
+is sampled at ``rate_out``. Deterministic: the same inputs give the same outputs on any machine.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from uttg_collect import metrics
+from uttg_collect.trajectory.follower import Follower, InvalidTargetError
+from uttg_collect.trajectory.limits import JointLimits
+
+#: metrics ignore the first and last half second (start-up move and final stop, spec §7)
+EDGE_S = 0.5
+MAX_LAG_S = 0.3
+
+
+@dataclass(frozen=True)
+class InputStream:
+    stamps: np.ndarray  # (N,) source time of each sample [s]
+    arrivals: np.ndarray  # (N,) time the method receives it [s]
+    values: np.ndarray  # (N, J)
+
+
+@dataclass(frozen=True)
+class FollowerRun:
+    times: np.ndarray  # (M,) output ticks
+    positions: np.ndarray  # (M, J) commanded positions
+    plan_seconds: np.ndarray  # wall time of each output tick that re-planned
+    rejected: int  # samples the follower refused (non-finite, wrong length)
+
+
+def resample(
+    ref_t: np.ndarray,
+    ref_q: np.ndarray,
+    rate_in: float,
+    delay_s: float = 0.0,
+    jitter_s: float = 0.0,
+    seed: int = 0,
+) -> InputStream:
+    """What a device polled at ``rate_in`` delivers: the newest native sample at each poll, then delayed."""
+    stamps = np.arange(ref_t[0], ref_t[-1] + 1e-9, 1.0 / rate_in)
+    index = np.searchsorted(ref_t, stamps + 1e-9, side="right") - 1
+    values = ref_q[index]
+    arrivals = stamps + delay_s
+    if jitter_s > 0:
+        arrivals = arrivals + np.random.default_rng(seed).uniform(-jitter_s, jitter_s, len(stamps))
+        arrivals = np.maximum(arrivals, stamps)
+    return InputStream(stamps=stamps, arrivals=arrivals, values=values)
+
+
+def run_follower(
+    follower: Follower, stream: InputStream, rate_out: float, start_q: np.ndarray, t_end: float
+) -> FollowerRun:
+    """Drive ``follower`` with ``stream`` and sample it at every output tick up to ``t_end``."""
+    t0 = float(stream.stamps[0])
+    ticks = t0 + np.arange(int(np.floor((t_end - t0) * rate_out)) + 1) / rate_out
+    order = np.argsort(stream.arrivals, kind="stable")
+    arrivals = stream.arrivals[order]
+    follower.reset(t0, start_q)
+    out = np.empty((len(ticks), follower.num_joints))
+    plan_seconds = []
+    rejected = 0
+    next_sample = 0
+    for n, t in enumerate(ticks):
+        plans_before = follower.stats.plans
+        begin = time.perf_counter()
+        while next_sample < len(order) and arrivals[next_sample] <= t + 1e-12:
+            i = order[next_sample]
+            try:
+                follower.push(stream.stamps[i], stream.values[i])
+            except InvalidTargetError:
+                rejected += 1
+            next_sample += 1
+        out[n] = follower.state(t)[0]
+        if follower.stats.plans != plans_before:
+            plan_seconds.append(time.perf_counter() - begin)
+    return FollowerRun(ticks, out, np.asarray(plan_seconds), rejected)
+
+
+@dataclass(frozen=True)
+class EpisodeScore:
+    mav: float
+    jerk_rms: float
+    latency_ms: float
+    tracking_error: float
+    tracking_error_lag0: float
+    max_error: float
+    limit_violations: int
+    nonfinite: int
+
+
+def score_run(
+    run: FollowerRun,
+    ref_t: np.ndarray,
+    ref_q: np.ndarray,
+    rate_out: float,
+    limits: JointLimits,
+    joints: np.ndarray,
+) -> EpisodeScore:
+    """Metrics over ``joints`` inside the window [start + 0.5 s, end - 0.5 s]."""
+    dt = 1.0 / rate_out
+    lo, hi = ref_t[0] + EDGE_S, ref_t[-1] - EDGE_S
+    in_window = (run.times >= lo) & (run.times <= hi)
+    y = run.positions[in_window][:, joints]
+    ref_mask = (ref_t >= lo) & (ref_t + MAX_LAG_S <= hi)
+    lat = metrics.latency(run.times[in_window], y, ref_t[ref_mask], ref_q[ref_mask][:, joints], max_lag=MAX_LAG_S)
+    return EpisodeScore(
+        mav=metrics.mav(y, dt),
+        jerk_rms=metrics.jerk_rms(y, dt),
+        latency_ms=1000.0 * lat.latency,
+        tracking_error=lat.error,
+        tracking_error_lag0=lat.error_lag0,
+        max_error=lat.max_error,
+        limit_violations=metrics.limit_violations(run.positions, dt, limits),
+        nonfinite=metrics.nonfinite(run.positions),
+    )
+
+
+def summarize(scores: list[EpisodeScore], plan_seconds: list[np.ndarray], episodes: list[int]) -> dict:
+    """The JSON record of one method: means over episodes, sums of counts, plan-time statistics."""
+    def mean(key: str) -> float:
+        return float(np.mean([getattr(s, key) for s in scores]))
+
+    plans = np.concatenate(plan_seconds) if plan_seconds else np.zeros(0)
+    return {
+        "mav": mean("mav"),
+        "jerk_rms": mean("jerk_rms"),
+        "latency_ms": mean("latency_ms"),
+        "tracking_error": mean("tracking_error"),
+        "tracking_error_lag0": mean("tracking_error_lag0"),
+        "max_error": float(max(s.max_error for s in scores)),
+        "limit_violations": int(sum(s.limit_violations for s in scores)),
+        "nonfinite": int(sum(s.nonfinite for s in scores)),
+        "plan_ms_mean": float(1000 * plans.mean()) if plans.size else 0.0,
+        "plan_ms_p99": float(1000 * np.percentile(plans, 99)) if plans.size else 0.0,
+        "episodes": list(episodes),
+    }

@@ -1,0 +1,132 @@
+"""Build any up-conversion method from its name: ``zoh``, ``linear``, ``ruckig``, ``uttg-precise``,
+``uttg-rapid``, ``uttg-precise+kf``, ``uttg-rapid+kf`` and the tuned presets ``uttg-smooth`` / ``uttg-fast``.
+
+Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizon_ms=30``:
+
+=============== ============================================================================
+``mu``          smoothing trade-off (0.999 precise, 0.5 rapid)
+``t_ref_ms``    lambda normalisation period (default: the input period)
+``lookahead``   precise mode: queue depth (latency ~ lookahead x input period)
+``horizon_ms``  predictor horizon: how far ahead of the newest sample the lead/predicted point sits
+``weight``      data weight of the predicted point
+``q``           predictor process noise q_c; ``sigma_mrad`` its measurement noise; ``model`` cv|ca
+``jerk``        1/0: include jerk in time scaling (default 1)
+=============== ============================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from uttg_collect.predict.kalman_predictor import KalmanPredictor, PredictorConfig
+from uttg_collect.trajectory.baselines import LinearInterpolation, RuckigTracker, ZeroOrderHold
+from uttg_collect.trajectory.follower import Follower
+from uttg_collect.trajectory.generator import GeneratorConfig, Mode, OnlineGenerator
+from uttg_collect.trajectory.limits import JointLimits
+
+
+class UnknownMethodError(ValueError):
+    """A method name or parameter that does not exist."""
+
+
+#: Tuned operating points (see README "Benchmarks"): name -> (base method, parameters).
+PRESETS: dict[str, tuple[str, dict[str, str]]] = {
+    "uttg-smooth": ("uttg-rapid+kf", {"mu": "0.5"}),
+    "uttg-fast": ("uttg-rapid+kf", {"mu": "0.5", "horizon_ms": "60"}),
+}
+
+BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")
+_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms"}
+_PREDICTOR_KEYS = {"q", "sigma_mrad", "model"}
+
+
+def available_methods() -> list[str]:
+    return list(BASE_METHODS) + list(PRESETS)
+
+
+def parse_method(spec: str) -> tuple[str, dict[str, str]]:
+    """``"uttg-rapid+kf:mu=0.3"`` -> ``("uttg-rapid+kf", {"mu": "0.3"})``, presets expanded."""
+    name, *params = spec.strip().split(":")
+    overrides: dict[str, str] = {}
+    for item in params:
+        key, sep, value = item.partition("=")
+        if not sep or not key or not value:
+            raise UnknownMethodError(f"method parameter {item!r} in {spec!r} must look like key=value")
+        overrides[key] = value
+    if name in PRESETS:
+        base, preset = PRESETS[name]
+        return base, {**preset, **overrides}
+    if name not in BASE_METHODS:
+        raise UnknownMethodError(f"unknown method {name!r}; choose from {', '.join(available_methods())}")
+    return name, overrides
+
+
+def _number(params: dict[str, str], key: str, spec: str) -> float:
+    try:
+        return float(params[key])
+    except ValueError as err:
+        raise UnknownMethodError(f"parameter {key}={params[key]!r} of {spec!r} is not a number") from err
+
+
+def make_follower(spec: str, limits: JointLimits, rate_in: float, rate_out: float) -> Follower:
+    """A fresh follower for method ``spec`` with nominal input rate ``rate_in`` and output rate ``rate_out`` [Hz]."""
+    name, params = parse_method(spec)
+    input_period = 1.0 / rate_in
+    allowed = (_GENERATOR_KEYS | _PREDICTOR_KEYS) if name.endswith("+kf") else _GENERATOR_KEYS
+    if not name.startswith("uttg-"):
+        allowed = set()
+    unknown = set(params) - allowed
+    if unknown:
+        raise UnknownMethodError(
+            f"method {name!r} takes no parameter(s) {sorted(unknown)}; it accepts {sorted(allowed) or 'none'}"
+        )
+    if name == "zoh":
+        return ZeroOrderHold(limits)
+    if name == "linear":
+        return LinearInterpolation(limits, input_period)
+    if name == "ruckig":
+        return RuckigTracker(limits)
+
+    mode = Mode.PRECISE if name.startswith("uttg-precise") else Mode.RAPID
+    config = GeneratorConfig(mode=mode, input_period=input_period, output_period=1.0 / rate_out)
+    numeric = {k: _number(params, k, spec) for k in params if k != "model"}
+    updates = {}
+    if "mu" in numeric:
+        updates["mu"] = numeric["mu"]
+    if "t_ref_ms" in numeric:
+        updates["t_ref"] = numeric["t_ref_ms"] / 1000.0
+    if "lookahead" in numeric:
+        updates["lookahead"] = int(numeric["lookahead"])
+    if "horizon_ms" in numeric:
+        updates["prediction_horizon"] = numeric["horizon_ms"] / 1000.0
+    if "weight" in numeric:
+        updates["prediction_weight"] = numeric["weight"]
+    if "inserted_weight" in numeric:
+        updates["inserted_weight"] = numeric["inserted_weight"]
+    if "spacing_ms" in numeric:
+        updates["knot_spacing"] = numeric["spacing_ms"] / 1000.0
+    if "points" in numeric:
+        updates["prediction_points"] = int(numeric["points"])
+    if "jerk" in numeric:
+        updates["use_jerk"] = bool(numeric["jerk"])
+    try:
+        config = replace(config, **updates)
+    except ValueError as err:
+        raise UnknownMethodError(f"bad parameters in {spec!r}: {err}") from err
+
+    predictor = None
+    if name.endswith("+kf"):
+        predictor_config = PredictorConfig(input_period=input_period)
+        p_updates = {}
+        if "q" in numeric:
+            p_updates["process_noise"] = numeric["q"]
+        if "sigma_mrad" in numeric:
+            p_updates["measurement_std"] = numeric["sigma_mrad"] / 1000.0
+        if "model" in params:
+            p_updates["model"] = params["model"]
+        try:
+            predictor_config = replace(predictor_config, **p_updates)
+        except ValueError as err:
+            raise UnknownMethodError(f"bad predictor parameters in {spec!r}: {err}") from err
+        predictor = KalmanPredictor(limits.num_joints, predictor_config)
+    return OnlineGenerator(limits, config, predictor)

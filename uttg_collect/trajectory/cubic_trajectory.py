@@ -1,0 +1,107 @@
+"""A piecewise cubic, C2 trajectory that starts at an absolute time and ends at rest (spec §2).
+
+Piece k, local time ``tau = t - t_k``: ``q = s_k + b_k tau + m_k tau^2/2 + j_k tau^3/6``. Stored as
+``(N, J)`` coefficient arrays; evaluated exactly (no resampling). Also gives the analytic per-piece peaks of
+velocity, acceleration and jerk used by time scaling (§3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uttg_collect.trajectory.smoothing_spline import SplineSolution
+
+
+@dataclass(frozen=True)
+class PiecePeaks:
+    """Per piece ``(N, J)`` peak |velocity| (interior + end, excluding the start), |acceleration|, |jerk|."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+class CubicTrajectory:
+    """Trajectory of one plan; ``state(t)`` is defined for every ``t`` (start state before, rest after)."""
+
+    def __init__(self, start_time: float, solution: SplineSolution) -> None:
+        self.start_time = float(start_time)
+        self.times = solution.times
+        self.values = solution.values
+        self.accelerations = solution.accelerations
+        intervals = np.diff(self.times)
+        self.intervals = intervals
+        s, m = self.values, self.accelerations
+        dt = intervals[:, None]
+        self._b = (s[1:] - s[:-1]) / dt - dt * (2.0 * m[:-1] + m[1:]) / 6.0
+        self._j = (m[1:] - m[:-1]) / dt
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def end_time(self) -> float:
+        return self.start_time + self.duration
+
+    @property
+    def end_position(self) -> np.ndarray:
+        return self.values[-1]
+
+    @property
+    def knot_velocities(self) -> np.ndarray:
+        """Velocity at each knot ``(N+1, J)`` (the last is the terminal velocity)."""
+        k = len(self.intervals) - 1
+        end = self._b[k] + self.accelerations[k] * self.intervals[k] + 0.5 * self._j[k] * self.intervals[k] ** 2
+        return np.vstack([self._b, end])
+
+    def _locate(self, t: float) -> tuple[int, float]:
+        tau = t - self.start_time
+        k = int(np.searchsorted(self.times, tau, side="right")) - 1
+        k = min(max(k, 0), len(self.intervals) - 1)
+        return k, tau - self.times[k]
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity, acceleration at absolute time ``t``."""
+        tau = t - self.start_time
+        if tau <= 0.0:
+            return self.values[0].copy(), self._b[0].copy(), self.accelerations[0].copy()
+        if tau >= self.times[-1]:
+            zeros = np.zeros_like(self.values[-1])
+            return self.values[-1].copy(), zeros, zeros.copy()
+        k, x = self._locate(t)
+        s, b, m, j = self.values[k], self._b[k], self.accelerations[k], self._j[k]
+        q = s + x * (b + x * (0.5 * m + x * j / 6.0))
+        qd = b + x * (m + 0.5 * x * j)
+        qdd = m + x * j
+        return q, qd, qdd
+
+    def jerk(self, t: float) -> np.ndarray:
+        """Jerk at ``t`` (constant on each piece, zero outside the plan)."""
+        tau = t - self.start_time
+        if tau < 0.0 or tau >= self.times[-1]:
+            return np.zeros_like(self.values[-1])
+        return self._j[self._locate(t)[0]].copy()
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """Positions ``(len(times), J)``: vectorized, for plots and tests."""
+        tau = np.clip(np.asarray(times, dtype=float) - self.start_time, 0.0, self.times[-1])
+        k = np.clip(np.searchsorted(self.times, tau, side="right") - 1, 0, len(self.intervals) - 1)
+        x = (tau - self.times[k])[:, None]
+        return self.values[k] + x * (self._b[k] + x * (0.5 * self.accelerations[k] + x * self._j[k] / 6.0))
+
+    def peaks(self) -> PiecePeaks:
+        """Analytic peaks on every piece; the velocity at a piece's start is excluded (it is inherited)."""
+        b, m, j = self._b, self.accelerations[:-1], self._j
+        dt = self.intervals[:, None]
+        v_end = b + m * dt + 0.5 * j * dt**2
+        velocity = np.abs(v_end)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau_star = -m / j
+            v_star = b - m**2 / (2.0 * j)
+        inside = (j != 0) & (tau_star > 0) & (tau_star < dt)
+        velocity = np.where(inside, np.maximum(velocity, np.abs(v_star)), velocity)
+        acceleration = np.abs(self.accelerations[1:])
+        return PiecePeaks(velocity=velocity, acceleration=acceleration, jerk=np.abs(j))

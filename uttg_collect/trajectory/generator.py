@@ -1,0 +1,242 @@
+"""UTTG's online trajectory generator: a smoothing spline re-planned on every input (spec §5).
+
+Two modes (the paper's):
+
+- **precise** (mu ~ 0.999): targets queue up (at most 50); each plan runs through the queue at the nominal
+  input period and only its first segment is executed; at that knot the next plan starts from the exact
+  state. Every waypoint is passed; latency ~ queue depth x input period (``lookahead``).
+- **rapid** (mu = 0.5): the newest target wins; every output period the plan is re-solved from the current
+  state through the future knots (previous end, newest point). Lower latency, more smoothing.
+
+Both start with a synchronized quintic from the robot's state to the first target, impose the exact
+(q, qd, qdd) of the running plan at every switch (C2 across re-plans), end every plan at rest (an input stall
+comes to rest by itself) and are time-scaled into the limits. An optional predictor (``MotionPredictor``)
+adds a point one horizon ahead, and in rapid mode leads the newest target by the horizon.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections import deque
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from uttg_collect.trajectory.follower import Follower, State
+from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.plan_builder import BuiltPlan, PlanRequest, build_plan
+from uttg_collect.trajectory.ptp import plan_ptp
+
+
+class Mode(enum.Enum):
+    PRECISE = "precise"
+    RAPID = "rapid"
+
+
+class MotionPredictor(Protocol):
+    """What the generator needs from a predictor (``uttg_collect.predict`` implements it)."""
+
+    def reset(self) -> None: ...
+
+    def update(self, t: float, q: np.ndarray) -> None: ...
+
+    def predict(self, t: float) -> np.ndarray | None:
+        """Predicted target at absolute time ``t``, or None while not ready."""
+        ...
+
+
+@dataclass(frozen=True)
+class GeneratorConfig:
+    """Parameters of one generator; defaults follow the paper and spec §5."""
+
+    mode: Mode = Mode.RAPID
+    input_period: float = 1.0 / 30.0  # nominal T_in [s]
+    output_period: float = 1.0 / 200.0  # servo period [s]; rapid mode re-plans at this rate
+    mu: float | None = None  # None = 0.999 precise / 0.5 rapid
+    t_ref: float | None = None  # lambda normalisation period; None = input_period (spec §1.4)
+    lookahead: int = 4  # precise: target queue depth the catch-up rule aims for
+    max_queue: int = 50
+    prediction_horizon: float | None = None  # None = one input period
+    prediction_weight: float = 0.5
+    prediction_points: int = 2  # rapid mode: knots after the first one in the receding horizon
+    knot_spacing: float | None = None  # rapid mode: spacing of the receding-horizon knots; None = input_period
+    inserted_weight: float = 1.0
+    stale_periods: float = 2.0  # no prediction once the newest input is this many periods old
+    use_jerk: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.input_period > 0 or not self.output_period > 0:
+            raise ValueError("input_period and output_period must be > 0 s")
+        if self.lookahead < 1 or self.max_queue < 1:
+            raise ValueError("lookahead and max_queue must be >= 1")
+        if not self.prediction_weight > 0 or not self.inserted_weight > 0:
+            raise ValueError("prediction_weight and inserted_weight must be > 0")
+
+    @property
+    def smoothing_mu(self) -> float:
+        if self.mu is not None:
+            return self.mu
+        return 0.999 if self.mode is Mode.PRECISE else 0.5
+
+    @property
+    def reference_period(self) -> float:
+        return self.t_ref if self.t_ref is not None else self.input_period
+
+    @property
+    def spacing(self) -> float:
+        return self.knot_spacing if self.knot_spacing is not None else self.input_period
+
+    @property
+    def horizon(self) -> float:
+        return self.prediction_horizon if self.prediction_horizon is not None else self.input_period
+
+
+class OnlineGenerator(Follower):
+    """Online UTTG generator (see module docstring). ``stats.plans`` counts re-plans."""
+
+    def __init__(
+        self, limits: JointLimits, config: GeneratorConfig, predictor: MotionPredictor | None = None
+    ) -> None:
+        super().__init__(limits)
+        self.config = config
+        self.predictor = predictor
+        self.rejected_plans = 0
+        self._plan = None
+        self._queue: deque[tuple[float, np.ndarray]] = deque()
+        self._newest: tuple[float, np.ndarray] | None = None
+        self._fresh = False
+        self._renewal = np.inf
+        self._last_plan_t = -np.inf
+        self._hold = None
+
+    # -- Follower hooks -------------------------------------------------------------------------
+    def _reset(self, t: float, q: np.ndarray) -> None:
+        self._plan = None
+        self._hold = q
+        self._queue.clear()
+        self._newest = None
+        self._fresh = False
+        self._renewal = np.inf
+        self._last_plan_t = -np.inf
+        if self.predictor is not None:
+            self.predictor.reset()
+
+    def _push(self, t: float, q: np.ndarray) -> None:
+        if self.predictor is not None:
+            self.predictor.update(t, q)
+        self._newest = (t, q)
+        self._fresh = True
+        if self.config.mode is Mode.PRECISE:
+            if len(self._queue) >= self.config.max_queue:
+                self._queue.popleft()
+            self._queue.append((t, q))
+
+    def _state(self, t: float) -> State:
+        if self._hold is None:
+            raise RuntimeError("call reset(t, q) with the robot's position before state()")
+        if self._plan is None:
+            if self._newest is None:
+                zeros = np.zeros_like(self._hold)
+                return self._hold.copy(), zeros, zeros.copy()
+            self._start_with_ptp(t)
+        if self.config.mode is Mode.PRECISE:
+            self._advance_precise(t)
+        else:
+            self._advance_rapid(t)
+        return self._plan.state(t)
+
+    # -- start-up ---------------------------------------------------------------------------------
+    def _start_with_ptp(self, t: float) -> None:
+        if self.config.mode is Mode.PRECISE:
+            _, target = self._queue.popleft()
+        else:
+            target = self._newest[1]
+            self._fresh = False
+        self._plan = plan_ptp(t, self._hold, target, self.limits, min_duration=self.config.output_period)
+        self._renewal = self._plan.end_time
+        self._last_plan_t = t
+        self.stats.plans += 1
+
+    # -- precise mode -----------------------------------------------------------------------------
+    def _advance_precise(self, t: float) -> None:
+        cfg = self.config
+        while True:
+            if self._renewal <= t:
+                switch = self._renewal
+                if not self._queue:
+                    self._renewal = np.inf  # knot passed with nothing queued: run on to rest
+                    return
+            elif self._renewal == np.inf and self._queue:
+                switch = t
+            else:
+                return
+            q, qd, qdd = self._plan.state(switch)
+            depth = len(self._queue)
+            first = cfg.input_period * float(np.clip(cfg.lookahead / depth, 0.5, 1.0))
+            n = min(depth, cfg.max_queue)
+            targets = [self._queue[i][1] for i in range(n)]
+            times = switch + first + cfg.input_period * np.arange(n)
+            weights = np.ones(n)
+            predicted = self._prediction(switch, self._queue[n - 1][0] + cfg.horizon)
+            if predicted is not None:
+                targets.append(predicted)
+                times = np.append(times, times[-1] + cfg.horizon)
+                weights = np.append(weights, cfg.prediction_weight)
+            built = self._solve(PlanRequest(switch, q, qd, qdd, times, np.array(targets), weights))
+            if built is None:  # keep the running plan; try again from the next output tick
+                self._renewal = np.inf if switch >= self._plan.end_time else switch + cfg.output_period
+                if self._renewal > t:
+                    return
+                continue
+            self._queue.popleft()
+            self._renewal = built.knot_times[0]
+
+    # -- rapid mode -------------------------------------------------------------------------------
+    def _advance_rapid(self, t: float) -> None:
+        """Receding horizon: knots at t + k T_in; the newest input (or its prediction) wins."""
+        cfg = self.config
+        if t < self._renewal:  # the start-up move is still running; the newest input waits
+            return
+        if not self._fresh and t - self._last_plan_t < cfg.output_period - 1e-9:
+            return
+        self._fresh = False
+        self._last_plan_t = t
+        newest = self._newest[1]
+        times = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
+        targets = np.empty((len(times), self.num_joints))
+        weights = np.ones(len(times))
+        weights[1:] = cfg.prediction_weight
+        for k, tk in enumerate(times):
+            predicted = self._prediction(t, tk + cfg.horizon - cfg.spacing)
+            targets[k] = newest if predicted is None else predicted
+        q, qd, qdd = self._plan.state(t)
+        self._solve(PlanRequest(t, q, qd, qdd, times, targets, weights))
+
+    # -- shared -----------------------------------------------------------------------------------
+    def _prediction(self, now: float, at: float) -> np.ndarray | None:
+        if self.predictor is None or self._newest is None:
+            return None
+        if now - self._newest[0] > self.config.stale_periods * self.config.input_period:
+            return None
+        predicted = self.predictor.predict(at)
+        if predicted is None or not np.all(np.isfinite(predicted)):
+            return None
+        return self.limits.clip_position(predicted)[0]
+
+    def _solve(self, request: PlanRequest) -> BuiltPlan | None:
+        """Solve and switch to the new plan; None if it cannot meet the limits.
+
+        A rejected plan leaves the running one in charge: it is within the limits and ends at rest, so
+        the output stays feasible whatever the input does; the next re-plan starts from a later state.
+        """
+        cfg = self.config
+        built = build_plan(
+            request, self.limits, cfg.smoothing_mu, cfg.reference_period, cfg.inserted_weight, cfg.use_jerk
+        )
+        self.stats.plans += 1
+        if not built.feasible:
+            self.rejected_plans += 1
+            return None
+        self._plan = built.trajectory
+        return built

@@ -1,0 +1,71 @@
+"""Turn a start state and a few future (time, target) knots into one time-scaled plan.
+
+Shared by both generator modes: it inserts points until the plan has at least 4 pieces (with fewer, the
+smoothing spline has no free parameter left and ignores its targets — spec §1.6), builds the weights
+(hard start, targets 1, predicted point ``w_pred``, inserted points ``w_ins``) and runs time scaling.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uttg_collect.trajectory.cubic_trajectory import CubicTrajectory
+from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.time_scaling import solve_within_limits
+
+MIN_PIECES = 4
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """Everything a plan depends on; ``knot_times`` are absolute and strictly after ``start_time``."""
+
+    start_time: float
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    knot_times: np.ndarray  # (K,)
+    targets: np.ndarray  # (K, J)
+    weights: np.ndarray  # (K,) data weight of each target (1 = real target)
+
+
+@dataclass(frozen=True)
+class BuiltPlan:
+    trajectory: CubicTrajectory
+    knot_times: np.ndarray  # absolute time of each requested target after scaling (K,)
+    feasible: bool
+
+
+def _insert_points(times: np.ndarray, values: np.ndarray, inv_w: np.ndarray, inserted_inv_w: float):
+    """Split the longest interval (earliest on ties) at its midpoint until there are MIN_PIECES pieces."""
+    is_original = np.ones(len(times), dtype=bool)
+    while len(times) - 1 < MIN_PIECES:
+        k = int(np.argmax(np.diff(times)))
+        mid_t = 0.5 * (times[k] + times[k + 1])
+        mid_v = 0.5 * (values[k] + values[k + 1])
+        times = np.insert(times, k + 1, mid_t)
+        values = np.insert(values, k + 1, mid_v, axis=0)
+        inv_w = np.insert(inv_w, k + 1, inserted_inv_w)
+        is_original = np.insert(is_original, k + 1, False)
+    return times, values, inv_w, is_original
+
+
+def build_plan(
+    request: PlanRequest,
+    limits: JointLimits,
+    mu: float,
+    t_ref: float,
+    inserted_weight: float = 1.0,
+    use_jerk: bool = True,
+) -> BuiltPlan:
+    """Solve the smoothing spline through the request's knots within the limits."""
+    rel = np.concatenate([[0.0], np.asarray(request.knot_times, dtype=float) - request.start_time])
+    values = np.vstack([request.q[None, :], request.targets])
+    inv_w = np.concatenate([[0.0], 1.0 / np.asarray(request.weights, dtype=float)])
+    rel, values, inv_w, is_original = _insert_points(rel, values, inv_w, 1.0 / inserted_weight)
+    scaled = solve_within_limits(np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk)
+    trajectory = CubicTrajectory(request.start_time, scaled.solution)
+    knot_times = request.start_time + scaled.solution.times[is_original][1:]
+    return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible)
