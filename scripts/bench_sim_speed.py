@@ -42,8 +42,15 @@ def recorded_command(path: Path) -> Callable[[float], np.ndarray]:
     return command
 
 
-def measure(env_name: str, rate: float, seconds: float, camera: str | None, fps: float, command_source: Path | None,
-            size: tuple[int, int]) -> dict[str, float]:
+def measure(
+    env_name: str,
+    rate: float,
+    seconds: float,
+    camera: str | None,
+    fps: float,
+    command_source: Path | None,
+    size: tuple[int, int],
+) -> dict[str, float]:
     cameras = [camera] if camera else None
     with make_env(env_name, cameras=cameras, render=RenderConfig(width=size[0], height=size[1])) as env:
         env.reset(seed=0, render=False)

@@ -53,8 +53,11 @@ def check_targets(runs: dict[float, dict]) -> list[str]:
             if not method.startswith(UTTG_PREFIX) or replay is None:
                 continue
             ok = s["success_rate"] >= fraction * replay and (rate != 10.0 or s["success_rate"] >= linear)
-            notes.append(f"{method} @ {rate:g} Hz: {s['success_rate']:.0%} vs target {fraction:.2f} x replay "
-                         f"({fraction * replay:.0%}){' and >= linear' if rate == 10.0 else ''}: {'OK' if ok else 'MISSED'}")
+            extra = " and >= linear" if rate == 10.0 else ""
+            notes.append(
+                f"{method} @ {rate:g} Hz: {s['success_rate']:.0%} vs target {fraction:.2f} x replay "
+                f"({fraction * replay:.0%}){extra}: {'OK' if ok else 'MISSED'}"
+            )
     return notes
 
 

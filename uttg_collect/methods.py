@@ -36,7 +36,7 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
 }
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")
-_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms"}
+_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold"}
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model"}
 
 
@@ -105,6 +105,8 @@ def make_follower(spec: str, limits: JointLimits, rate_in: float, rate_out: floa
         updates["inserted_weight"] = numeric["inserted_weight"]
     if "spacing_ms" in numeric:
         updates["knot_spacing"] = numeric["spacing_ms"] / 1000.0
+    if "hold" in numeric:
+        updates["hold_prediction"] = bool(numeric["hold"])
     if "points" in numeric:
         updates["prediction_points"] = int(numeric["points"])
     if "jerk" in numeric:

@@ -125,7 +125,10 @@ def test_headless_backend_is_selected_when_unset():
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
     result = subprocess.run(
         [sys.executable, "-c", "import os, uttg_collect.envs as e; print(os.environ['MUJOCO_GL'], e.GL_BACKEND)"],
-        capture_output=True, text=True, timeout=60, env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
     )
     assert result.returncode == 0, result.stderr
     backend = result.stdout.split()

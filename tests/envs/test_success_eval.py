@@ -93,8 +93,12 @@ def test_resample_takes_every_kth_sample_or_interpolates():
 
 def test_benchmark_replay_reproduces_the_recorded_outcome(recording):
     bench = SuccessBenchmark(
-        "aloha_transfer_cube", load_recordings(recording), ["replay", "zoh", "linear"], 200.0,
-        factory=simple_factory, progress=False,
+        "aloha_transfer_cube",
+        load_recordings(recording),
+        ["replay", "zoh", "linear"],
+        200.0,
+        factory=simple_factory,
+        progress=False,
     )
     try:
         summaries = bench.run(10.0)
@@ -111,10 +115,26 @@ def test_benchmark_replay_reproduces_the_recorded_outcome(recording):
 
 def test_cli_writes_json(recording, tmp_path, capsys):
     out = tmp_path / "result.json"
-    code = evaluate_main([
-        "success", "--input", str(recording), "--task", "aloha_transfer_cube", "--rate-in", "10",
-        "--rate-out", "200", "--methods", "replay", "--episodes", "3", "--json", str(out), "--no-progress",
-    ])
+    code = evaluate_main(
+        [
+            "success",
+            "--input",
+            str(recording),
+            "--task",
+            "aloha_transfer_cube",
+            "--rate-in",
+            "10",
+            "--rate-out",
+            "200",
+            "--methods",
+            "replay",
+            "--episodes",
+            "3",
+            "--json",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert code == 0
     result = json.loads(out.read_text())
     assert result["rate_in"] == 10.0 and result["rate_out"] == 200.0
@@ -123,10 +143,24 @@ def test_cli_writes_json(recording, tmp_path, capsys):
 
 
 def test_cli_json_to_stdout_with_two_rates(recording, capsys):
-    code = evaluate_main([
-        "success", "--input", str(recording), "--task", "aloha_transfer_cube", "--rate-in", "10,5",
-        "--methods", "replay", "--episodes", "8", "--json", "-", "--no-progress",
-    ])
+    code = evaluate_main(
+        [
+            "success",
+            "--input",
+            str(recording),
+            "--task",
+            "aloha_transfer_cube",
+            "--rate-in",
+            "10,5",
+            "--methods",
+            "replay",
+            "--episodes",
+            "8",
+            "--json",
+            "-",
+            "--no-progress",
+        ]
+    )
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     assert [run["rate_in"] for run in result["runs"]] == [10.0, 5.0]
@@ -135,10 +169,24 @@ def test_cli_json_to_stdout_with_two_rates(recording, capsys):
 
 def test_cli_video_writes_one_mp4_per_episode(recording, tmp_path):
     av = pytest.importorskip("av")
-    code = evaluate_main([
-        "success", "--input", str(recording), "--task", "aloha_transfer_cube", "--methods", "replay",
-        "--episodes", "8", "--video", str(tmp_path), "--video-size", "64x48", "--no-progress",
-    ])
+    code = evaluate_main(
+        [
+            "success",
+            "--input",
+            str(recording),
+            "--task",
+            "aloha_transfer_cube",
+            "--methods",
+            "replay",
+            "--episodes",
+            "8",
+            "--video",
+            str(tmp_path),
+            "--video-size",
+            "64x48",
+            "--no-progress",
+        ]
+    )
     assert code == 0
     (video,) = tmp_path.glob("*.mp4")
     with av.open(str(video)) as container:

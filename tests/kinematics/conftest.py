@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sysconfig
 from pathlib import Path
 from typing import Any, Callable
 
@@ -11,8 +10,6 @@ import yaml
 
 from uttg_collect.kinematics import RobotConfig, load_robot
 from uttg_collect.kinematics.ik import PoseIK
-
-ERD = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
 
 
 @pytest.fixture(scope="session")

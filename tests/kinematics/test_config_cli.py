@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
+import sysconfig
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from conftest import ERD
 
 from uttg_collect.cli.config import main
 from uttg_collect.kinematics import load_robot
 from uttg_collect.kinematics.ik import PoseIK
 from uttg_collect.kinematics.urdf_info import read_urdf
 
+ERD = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
 ALOHA_URDF = Path(__file__).resolve().parents[2] / "uttg_collect" / "robots" / "aloha" / "aloha.urdf"
 
 CASES = {

@@ -72,3 +72,12 @@ def test_franka_fk_home_pose_is_plausible(franka: RobotConfig) -> None:
     pose = ForwardKinematics(franka).from_action(franka.home_action)[0]
     assert pose[:3, 3] == pytest.approx([0.307, 0.0, 0.487], abs=0.01)
     assert pose[:3, 2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-6)  # tool z axis points down
+
+
+def test_shipped_urdf_is_what_the_generator_writes(aloha: RobotConfig) -> None:
+    """Guards against hand edits: re-running scripts/generate_aloha_urdf.py reproduces the shipped file."""
+    script = Path(__file__).resolve().parents[2] / "scripts" / "generate_aloha_urdf.py"
+    spec = importlib.util.spec_from_file_location("generate_aloha_urdf", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.generate(ASSETS) == aloha.urdf_source().read_text()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,3 +98,10 @@ def test_load_by_name_and_by_path_agree(aloha: RobotConfig) -> None:
     again = load_robot(aloha.source_path)
     assert again.action_names == aloha.action_names
     assert again.home_action == pytest.approx(aloha.home_action)
+
+
+def test_repo_configs_are_the_packaged_files(aloha: RobotConfig) -> None:
+    """configs/robots/{aloha,franka}.yaml are links to the packaged files: one source of truth."""
+    repo = Path(__file__).resolve().parents[2] / "configs" / "robots"
+    for name in ("aloha", "franka"):
+        assert (repo / f"{name}.yaml").resolve() == load_robot(name).source_path.resolve()

@@ -56,7 +56,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--rate-out", type=float, default=200.0, help="command (output) rate in Hz")
     parser.add_argument("--methods", default=DEFAULT_METHODS, help=f"comma-separated (default {DEFAULT_METHODS})")
     parser.add_argument("--episodes", type=_int_list, default=None, help="episode ids, e.g. 0,3 or 0-9 (default all)")
-    parser.add_argument("--json", dest="json_out", default=None, help="write the results as JSON to PATH, or - for stdout")
+    parser.add_argument("--json", dest="json_out", default=None, help="write JSON results to PATH, or - for stdout")
     parser.add_argument("--video", type=Path, default=None, help="directory for one MP4 per method and episode")
     parser.add_argument("--video-camera", default="top", help="camera for --video (default top)")
     parser.add_argument("--video-size", type=_size, default=(640, 480), help="WIDTHxHEIGHT for --video")
@@ -83,8 +83,14 @@ def run(args: argparse.Namespace) -> int:
         logger.error("%s", err)
         return 2
     bench = SuccessBenchmark(
-        task=args.task, recordings=recordings, methods=methods, rate_out=args.rate_out, video_dir=args.video,
-        video_camera=args.video_camera, video_size=args.video_size, progress=not args.no_progress,
+        task=args.task,
+        recordings=recordings,
+        methods=methods,
+        rate_out=args.rate_out,
+        video_dir=args.video,
+        video_camera=args.video_camera,
+        video_size=args.video_size,
+        progress=not args.no_progress,
     )
     reports: list[dict[str, Any]] = []
     try:

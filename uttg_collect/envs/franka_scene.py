@@ -10,6 +10,8 @@ plane the robot stands on, a 4 cm cube, lights, and the ``front`` and ``wrist`` 
 
 from __future__ import annotations
 
+import copy
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -72,22 +74,38 @@ def _add_world(spec: mujoco.MjSpec) -> None:
     spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
     world = spec.worldbody
     world.add_light(
-        name="sun", pos=[0.5, 0.0, 2.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.6] * 3, castshadow=False,
+        name="sun",
+        pos=[0.5, 0.0, 2.0],
+        dir=[0.0, 0.0, -1.0],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.6] * 3,
+        castshadow=False,
     )
     world.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3.0, 3.0, 0.05], pos=[0, 0, -0.75],
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[3.0, 3.0, 0.05],
+        pos=[0, 0, -0.75],
         rgba=[0.35, 0.38, 0.42, 1.0],
     )
     world.add_geom(
-        name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.65, 0.75, 0.025], pos=[0.35, 0.0, TABLE_TOP - 0.025],
-        rgba=[0.55, 0.45, 0.35, 1.0], friction=[1.0, 0.005, 0.0001],
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.65, 0.75, 0.025],
+        pos=[0.35, 0.0, TABLE_TOP - 0.025],
+        rgba=[0.55, 0.45, 0.35, 1.0],
+        friction=[1.0, 0.005, 0.0001],
     )
     cube = world.add_body(name="cube", pos=[0.5, 0.0, TABLE_TOP + CUBE_HALF])
     cube.add_freejoint(name="cube")
     cube.add_geom(
-        name="cube", type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_HALF] * 3, mass=0.1, rgba=[0.85, 0.15, 0.15, 1.0],
-        friction=[1.0, 0.005, 0.0001], condim=4,
+        name="cube",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[CUBE_HALF] * 3,
+        mass=0.1,
+        rgba=[0.85, 0.15, 0.15, 1.0],
+        friction=[1.0, 0.005, 0.0001],
+        condim=4,
     )
     front_pos = [1.7, 0.0, 0.95]
     world.add_camera(name="front", pos=front_pos, fovy=45.0, xyaxes=look_at_xyaxes(front_pos, [0.3, 0.0, 0.25]))
@@ -114,11 +132,17 @@ def look_at_xyaxes(
 
 
 def build_franka_model(gains: ServoGains | None = None) -> mujoco.MjModel:
-    """Compile the scene (a new model each call: renderers may resize its framebuffer)."""
+    """The compiled scene: a private copy per call (renderers resize its framebuffer); compiled once per gains."""
+    return copy.copy(_compiled_model(gains or ServoGains()))
+
+
+@functools.lru_cache(maxsize=4)
+def _compiled_model(gains: ServoGains) -> mujoco.MjModel:
+    # Loading the ~70 Panda/2F-85 meshes takes ~1 s; copying a compiled model ~50 ms.
     path = gym_hil_asset("panda.xml")
     try:
         spec = mujoco.MjSpec.from_file(str(path))
-        _to_position_servos(spec, gains or ServoGains())
+        _to_position_servos(spec, gains)
         _compensate_gravity(spec)
         _add_world(spec)
         return spec.compile()

@@ -1,6 +1,6 @@
 """Offscreen camera rendering: one reusable ``mujoco.Renderer`` per camera, closed cleanly.
 
-Importing this module selects a headless GL backend first (see :mod:`gl_setup`). Shadows and reflections
+Importing the envs package selects a headless GL backend first (see :mod:`gl_setup`). Shadows and reflections
 cost ~6x per frame on a CPU (llvmpipe) and are off unless asked for. Every live rig is closed at interpreter
 exit before MuJoCo terminates the EGL display, so a forgotten ``close()`` does not print EGL errors.
 """
@@ -14,12 +14,12 @@ import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import uttg_collect.envs.gl_setup  # noqa: F401  (selects MUJOCO_GL; must precede ``import mujoco``)
+# ``uttg_collect/envs/__init__.py`` ran gl_setup (MUJOCO_GL) before this module, hence before ``import mujoco``.
+import mujoco
+import numpy as np
 
-import mujoco  # noqa: E402  (must follow the backend choice)
-import numpy as np  # noqa: E402
-
-from uttg_collect.envs.errors import RenderingUnavailableError, UnknownCameraError  # noqa: E402
+from uttg_collect.envs.errors import RenderingUnavailableError, UnknownCameraError
+from uttg_collect.envs.gl_setup import GL_BACKEND
 
 logger = logging.getLogger(__name__)
 
@@ -39,7 +39,7 @@ class RenderConfig:
 
 
 def _no_backend_message(err: BaseException) -> str:
-    backend = os.environ.get("MUJOCO_GL", "<unset>")
+    backend = os.environ.get("MUJOCO_GL", GL_BACKEND or "<unset>")
     return (
         f"cannot create an offscreen OpenGL context (MUJOCO_GL={backend}: {type(err).__name__}: {err}). "
         "On a headless Linux box install EGL (`apt-get install libegl1`) and set MUJOCO_GL=egl before starting "

@@ -55,6 +55,11 @@ def resample(
     return InputStream(stamps=stamps, arrivals=arrivals, values=values)
 
 
+def reference_at(ref_t: np.ndarray, ref_q: np.ndarray, stamps: np.ndarray) -> np.ndarray:
+    """True operator motion at ``stamps`` (linear interpolation of the native-rate recording)."""
+    return np.column_stack([np.interp(stamps, ref_t, ref_q[:, j]) for j in range(ref_q.shape[1])])
+
+
 def run_follower(
     follower: Follower, stream: InputStream, rate_out: float, start_q: np.ndarray, t_end: float
 ) -> FollowerRun:
@@ -104,7 +109,11 @@ def score_run(
     limits: JointLimits,
     joints: np.ndarray,
 ) -> EpisodeScore:
-    """Metrics over ``joints`` inside the window [start + 0.5 s, end - 0.5 s]."""
+    """Metrics over ``joints`` inside the window [start + 0.5 s, end - 0.5 s].
+
+    Latency and tracking error compare the output with the true operator motion at the reference samples
+    given (spec §7 uses the input waypoints: ``ref_t`` = the source stamps, ``ref_q`` = the true values there).
+    """
     dt = 1.0 / rate_out
     lo, hi = ref_t[0] + EDGE_S, ref_t[-1] - EDGE_S
     in_window = (run.times >= lo) & (run.times <= hi)
@@ -142,3 +151,49 @@ def summarize(scores: list[EpisodeScore], plan_seconds: list[np.ndarray], episod
         "plan_ms_p99": float(1000 * np.percentile(plans, 99)) if plans.size else 0.0,
         "episodes": list(episodes),
     }
+
+
+@dataclass
+class StreamBenchmark:
+    """Results of every method on every episode, plus the raw outputs for ``--dump`` and ``--plot``."""
+
+    results: dict[str, dict]
+    outputs: dict[tuple[str, int], FollowerRun]
+    inputs: dict[int, InputStream]
+
+
+def benchmark(
+    episodes: list,
+    methods: list[str],
+    rate_in: float,
+    rate_out: float,
+    limits: JointLimits,
+    joints: np.ndarray,
+    delay_s: float = 0.0,
+    jitter_s: float = 0.0,
+    progress: bool = False,
+) -> StreamBenchmark:
+    """Run each method on each episode (``Episode`` objects with ``index``, ``times``, ``values``)."""
+    from tqdm import tqdm
+
+    from uttg_collect.methods import make_follower
+
+    inputs = {ep.index: resample(ep.times, ep.values, rate_in, delay_s, jitter_s, seed=ep.index) for ep in episodes}
+    results: dict[str, dict] = {}
+    outputs: dict[tuple[str, int], FollowerRun] = {}
+    bar = tqdm(total=len(methods) * len(episodes), disable=not progress, desc="stream", unit="episode")
+    for method in methods:
+        scores, plans = [], []
+        for ep in episodes:
+            follower = make_follower(method, limits, rate_in, rate_out)
+            start = limits.clip_position(ep.values[0])[0]
+            stream = inputs[ep.index]
+            run = run_follower(follower, stream, rate_out, start, float(ep.times[-1]))
+            truth = reference_at(ep.times, ep.values, stream.stamps)
+            scores.append(score_run(run, stream.stamps, truth, rate_out, limits, joints))
+            plans.append(run.plan_seconds)
+            outputs[(method, ep.index)] = run
+            bar.update(1)
+        results[method] = summarize(scores, plans, [ep.index for ep in episodes])
+    bar.close()
+    return StreamBenchmark(results=results, outputs=outputs, inputs=inputs)

@@ -135,9 +135,17 @@ class _VideoTap:
             self.next_t += self.period
 
 
+def _reset(env: Any, rec: Recording) -> None:
+    # Recorded initial poses when the file has them, else a scene drawn from the episode id (reproducible).
+    if rec.poses:
+        env.reset(**rec.poses, render=False)
+    else:
+        env.reset(seed=rec.episode, render=False)
+
+
 def run_replay(env: Any, rec: Recording, stop_on_success: bool = True, tap: _VideoTap | None = None) -> None:
     """Native-rate actions, each held until the next sample (gym-aloha's control loop)."""
-    env.reset(**rec.poses, render=False)
+    _reset(env, rec)
     for i, action in enumerate(rec.actions):
         if tap:
             tap()
@@ -147,11 +155,16 @@ def run_replay(env: Any, rec: Recording, stop_on_success: bool = True, tap: _Vid
 
 
 def run_follower(
-    env: Any, rec: Recording, follower: Any, rate_in: float, rate_out: float,
-    stop_on_success: bool = True, tap: _VideoTap | None = None,
+    env: Any,
+    rec: Recording,
+    follower: Any,
+    rate_in: float,
+    rate_out: float,
+    stop_on_success: bool = True,
+    tap: _VideoTap | None = None,
 ) -> None:
     """Inputs at ``rate_in`` into ``follower``; its state sent to the sim at every output tick."""
-    env.reset(**rec.poses, render=False)
+    _reset(env, rec)
     t_in, q_in = resample(rec.t, rec.actions, rate_in, rec.fps)
     follower.reset(0.0, env.home_action)
     j = 0
@@ -181,8 +194,12 @@ def robot_limits(robot: str, env: Any) -> JointLimits:
         logger.warning("robot config %r unavailable (%s): using the MJCF ranges with project-chosen v/a/j", robot, err)
     n = env.action_dim
     return JointLimits(
-        lower=env.action_lower, upper=env.action_upper, velocity=np.full(n, FALLBACK_VELOCITY),
-        acceleration=np.full(n, FALLBACK_ACCELERATION), jerk=np.full(n, FALLBACK_JERK), names=env.action_names,
+        lower=env.action_lower,
+        upper=env.action_upper,
+        velocity=np.full(n, FALLBACK_VELOCITY),
+        acceleration=np.full(n, FALLBACK_ACCELERATION),
+        jerk=np.full(n, FALLBACK_JERK),
+        names=env.action_names,
     )
 
 
@@ -247,8 +264,13 @@ class SuccessBenchmark:
                 writer.close()
         status = self.env.status()
         result = EpisodeResult(
-            method=method, episode=rec.episode, max_reward=status.max_reward, success=status.success,
-            reason=status.reason, clipped_commands=status.clipped_commands, sim_seconds=status.time,
+            method=method,
+            episode=rec.episode,
+            max_reward=status.max_reward,
+            success=status.success,
+            reason=status.reason,
+            clipped_commands=status.clipped_commands,
+            sim_seconds=status.time,
             wall_seconds=time.perf_counter() - started,
         )
         if method == REPLAY:
@@ -295,7 +317,6 @@ def format_table(rate_in: float, rate_out: float, summaries: dict[str, MethodSum
     for method, s in summaries.items():
         ratio = f"{s.success_rate / reference.success_rate:.2f}" if reference and reference.success_rate else "-"
         label = method if method == REPLAY else f"{method} @{rate_in:g}"
-        lines.append(
-            f"{label:<18} {s.successes:>4}/{s.episodes:<4} {s.success_rate:>7.0%} {ratio:>10} {s.mean_max_reward:>16.2f}"
-        )
+        counts = f"{s.successes:>4}/{s.episodes:<4}"
+        lines.append(f"{label:<18} {counts} {s.success_rate:>7.0%} {ratio:>10} {s.mean_max_reward:>16.2f}")
     return "\n".join(lines)

@@ -43,7 +43,7 @@ class IkResult:
     pos_err_m: np.ndarray  # (E,)
     rot_err_rad: np.ndarray  # (E,)
     iterations: int
-    step_limited: bool  # the velocity limit bounded this sample's step (target not reached within dt)
+    step_limited: bool  # some arm joint moved at its velocity limit this sample (target may be out of reach)
 
     @property
     def pos_err_mm(self) -> float:

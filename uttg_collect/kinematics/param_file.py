@@ -74,9 +74,10 @@ def _slug(text: str) -> str:
 
 
 def _leaf_frame(info: UrdfInfo, not_arm: set[str]) -> str:
-    """The link moved by the most arm joints and by no gripper/passive joint: a sensible default end effector."""
+    """The deepest link moved by the most arm joints and by no gripper/passive joint (e.g. a tool frame)."""
     candidates = [link for link in info.links if not set(info.supports.get(link, ())) & not_arm] or list(info.links)
-    return max(candidates, key=lambda link: (len(info.supports.get(link, ())), -info.links.index(link)))
+    return max(candidates, key=lambda link: (len(info.supports.get(link, ())), info.depth(link),
+                                             -info.links.index(link)))
 
 
 def _home_value(joint: UrdfJoint) -> float:

@@ -26,6 +26,7 @@ TOP_LEVEL_KEYS = {
 }
 REQUIRED_KEYS = ("name", "urdf", "joints", "action", "end_effectors", "home")
 TOL = 1e-9
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when available: ~10x faster, same result
 
 
 def robot_search_paths() -> list[Path]:
@@ -270,7 +271,7 @@ def parse_robot_file(path: Path) -> dict[str, Any]:
     """Keyword arguments for ``RobotConfig`` from the YAML file at ``path`` (validated against its URDF)."""
     r = _Reader(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_LOADER)
     except yaml.YAMLError as exc:
         raise RobotConfigError(f"{path}: not valid YAML: {exc}") from exc
     data = r.mapping(data, "<top level>")

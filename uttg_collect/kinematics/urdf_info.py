@@ -52,6 +52,7 @@ class UrdfInfo:
     links: tuple[str, ...]
     frames: tuple[str, ...]
     supports: dict[str, tuple[str, ...]] = field(repr=False)
+    parents: dict[str, str] = field(default_factory=dict, repr=False)  # child link -> parent link (all joints)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -74,6 +75,13 @@ class UrdfInfo:
             f"{self.path}: no <link name=\"{name}\"> (or joint frame){where}.{hint} Use one of its link names, "
             f"or add a fixed joint with a child <link name=\"{name}\"/> at the point you want."
         )
+
+    def depth(self, link: str) -> int:
+        """Number of joints (fixed ones included) between the root link and ``link``."""
+        n = 0
+        while link in self.parents and n <= len(self.parents):
+            link, n = self.parents[link], n + 1
+        return n
 
     def supporting_joints(self, frame: str) -> tuple[str, ...]:
         """Movable joints between the root and ``frame``, root first."""
@@ -187,15 +195,15 @@ def read_urdf(path: str | Path) -> UrdfInfo:
     if not links:
         raise UrdfParseError(f"{path}: <robot> has no <link> element; a URDF needs at least one link")
     by_name: dict[str, UrdfJoint] = {}
-    children: set[str] = set()
+    parents: dict[str, str] = {}
     for elem in root.findall("joint"):
-        child = elem.find("child")
-        if child is not None:
-            children.add(child.get("link", ""))
+        child, parent = elem.find("child"), elem.find("parent")
+        if child is not None and parent is not None:
+            parents[child.get("link", "")] = parent.get("link", "")
         parsed = _parse_joint(elem, path)
         if parsed is not None:
             by_name[parsed.name] = parsed
-    roots = [link for link in links if link not in children]
+    roots = [link for link in links if link not in parents]
     if len(roots) != 1:
         raise UrdfParseError(f"{path}: expected one root link (a link that is no joint's child), found {roots}")
 
@@ -218,4 +226,5 @@ def read_urdf(path: str | Path) -> UrdfInfo:
         links=links,
         frames=tuple(supports),
         supports=supports,
+        parents=parents,
     )

@@ -92,6 +92,27 @@ class CubicTrajectory:
         x = (tau - self.times[k])[:, None]
         return self.values[k] + x * (self._b[k] + x * (0.5 * self.accelerations[k] + x * self._j[k] / 6.0))
 
+    def position_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact minimum and maximum position per joint ``(J,)`` over the whole plan."""
+        s, b, m, j = self.values[:-1], self._b, self.accelerations[:-1], self._j
+        dt = self.intervals[:, None]
+        lo = self.values.min(axis=0)
+        hi = self.values.max(axis=0)
+        # Velocity b + m tau + j tau^2 / 2 = 0 on each piece: up to two interior extrema.
+        a2, a1, a0 = 0.5 * j, m, b
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = np.sqrt(np.maximum(a1**2 - 4 * a2 * a0, 0.0))
+            roots = [(-a1 + disc) / (2 * a2), (-a1 - disc) / (2 * a2), np.where(a1 != 0, -a0 / a1, np.nan)]
+        for k, tau in enumerate(roots):
+            if k == 2:
+                tau = np.where(a2 == 0, tau, np.nan)
+            ok = np.isfinite(tau) & (tau > 0) & (tau < dt)
+            x = np.where(ok, tau, 0.0)
+            value = s + x * (b + x * (0.5 * m + x * j / 6.0))
+            lo = np.minimum(lo, np.where(ok, value, np.inf).min(axis=0))
+            hi = np.maximum(hi, np.where(ok, value, -np.inf).max(axis=0))
+        return lo, hi
+
     def peaks(self) -> PiecePeaks:
         """Analytic peaks on every piece; the velocity at a piece's start is excluded (it is inherited)."""
         b, m, j = self._b, self.accelerations[:-1], self._j

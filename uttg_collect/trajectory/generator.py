@@ -60,6 +60,7 @@ class GeneratorConfig:
     prediction_horizon: float | None = None  # None = one input period
     prediction_weight: float = 0.5
     prediction_points: int = 2  # rapid mode: knots after the first one in the receding horizon
+    hold_prediction: bool = False  # rapid mode: every horizon knot holds the prediction at `horizon`
     knot_spacing: float | None = None  # rapid mode: spacing of the receding-horizon knots; None = input_period
     inserted_weight: float = 1.0
     stale_periods: float = 2.0  # no prediction once the newest input is this many periods old
@@ -173,7 +174,8 @@ class OnlineGenerator(Follower):
                 return
             q, qd, qdd = self._plan.state(switch)
             depth = len(self._queue)
-            first = cfg.input_period * float(np.clip(cfg.lookahead / depth, 0.5, 1.0))
+            # Queue-depth servo: catch up when more than `lookahead` targets wait, ease off when fewer do.
+            first = cfg.input_period * float(np.clip(cfg.lookahead / depth, 0.5, 2.0))
             n = min(depth, cfg.max_queue)
             targets = [self._queue[i][1] for i in range(n)]
             times = switch + first + cfg.input_period * np.arange(n)
@@ -208,7 +210,8 @@ class OnlineGenerator(Follower):
         weights = np.ones(len(times))
         weights[1:] = cfg.prediction_weight
         for k, tk in enumerate(times):
-            predicted = self._prediction(t, tk + cfg.horizon - cfg.spacing)
+            at = t + cfg.horizon if cfg.hold_prediction else tk + cfg.horizon - cfg.spacing
+            predicted = self._prediction(t, at)
             targets[k] = newest if predicted is None else predicted
         q, qd, qdd = self._plan.state(t)
         self._solve(PlanRequest(t, q, qd, qdd, times, targets, weights))

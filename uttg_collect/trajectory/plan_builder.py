@@ -68,4 +68,10 @@ def build_plan(
     scaled = solve_within_limits(np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk)
     trajectory = CubicTrajectory(request.start_time, scaled.solution)
     knot_times = request.start_time + scaled.solution.times[is_original][1:]
-    return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible)
+    lo, hi = trajectory.position_range()
+    # Overshooting a position limit cannot be fixed by slowing down: such a plan is not feasible.
+    # (A start already outside the limits is tolerated as long as the plan does not go further out.)
+    in_range = np.all(lo >= np.minimum(limits.lower, request.q) - 1e-9) and np.all(
+        hi <= np.maximum(limits.upper, request.q) + 1e-9
+    )
+    return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible and in_range)

@@ -80,6 +80,13 @@ class QuinticTrajectory:
         qdd = 2 * c[2] + x * (6 * c[3] + x * (12 * c[4] + x * 20 * c[5]))
         return q, qd, qdd
 
+    def jerk(self, t: float) -> np.ndarray:
+        x = min(max(t - self.start_time, 0.0), self.duration)
+        if x >= self.duration or t < self.start_time:
+            return np.zeros_like(self.qf)
+        c = self.coeffs
+        return 6 * c[3] + x * (24 * c[4] + x * 60 * c[5])
+
     def max_ratio(self, limits: JointLimits) -> float:
         """Largest (peak / limit) over joints and derivatives (velocity, acceleration, jerk)."""
         ratio = 0.0

@@ -72,12 +72,14 @@ def solve_smoothing_spline(
     a0: np.ndarray,
     v_end: np.ndarray | None = None,
     a_end: np.ndarray | None = None,
+    constrain_acceleration: bool = True,
 ) -> SplineSolution:
     """Solve one plan.
 
     intervals: ``(N,)`` piece durations ``T_k > 0``; data: ``(N+1, J)`` rows ``Q`` (row 0 = start position);
     weights_inv: ``(N+1,)`` ``p_k = 1/w_k`` (``p_0 = 0`` for a hard start, larger = looser point);
     v0, a0: ``(J,)`` start velocity/acceleration; v_end, a_end: end state (default rest).
+    ``constrain_acceleration=False`` drops the acceleration conditions (the C1-only form of spec §1.5).
     """
     intervals = np.asarray(intervals, dtype=float)
     data = np.asarray(data, dtype=float)
@@ -132,6 +134,11 @@ def solve_smoothing_spline(
     sol_a = cho_solve_banded((a_chol, False), rhs_a, check_finite=False)
     z, x = sol_a[:, :2], sol_a[:, 2:]
 
+    times = np.concatenate([[0.0], np.cumsum(intervals)])
+    if not constrain_acceleration:
+        values = data - lam * p[:, None] * _tridiagonal_product(c_diag, c_off, m_free)
+        return SplineSolution(times=times, values=values, accelerations=m_free)
+
     inv_mu = 1.0 / mu
     k_mat = inv_mu * x[[0, -1]]  # E X
     residual = m_free[[0, -1]] - np.vstack([a0, a_end])
@@ -140,6 +147,4 @@ def solve_smoothing_spline(
     pc_m = p[:, None] * _tridiagonal_product(c_diag, c_off, accelerations)
     pc_z = p[:, None] * _tridiagonal_product(c_diag, c_off, z)
     values = data - lam * pc_m - inv_mu * (pc_z @ kappa)
-
-    times = np.concatenate([[0.0], np.cumsum(intervals)])
     return SplineSolution(times=times, values=values, accelerations=accelerations)

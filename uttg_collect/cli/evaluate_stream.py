@@ -1,0 +1,121 @@
+"""``uttg-evaluate stream``: score up-conversion methods on a recorded operator stream."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+DEFAULT_METHODS = "zoh,linear,ruckig,uttg-precise,uttg-rapid,uttg-precise+kf,uttg-rapid+kf,uttg-smooth,uttg-fast"
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("stream", help="re-sample a recorded stream, run methods, print metrics")
+    p.add_argument("--input", required=True, type=Path, help=".npz with timestamp (N,), action (N, J) [, episode_index]")
+    p.add_argument("--robot", default="aloha", help="robot name (aloha, franka) or parameter file path")
+    p.add_argument("--rate-in", type=float, default=25.0, help="input rate the methods see [Hz]")
+    p.add_argument("--rate-out", type=float, default=200.0, help="output (servo) rate [Hz]")
+    p.add_argument("--input-rate", type=float, default=None, help="native rate when the file has no timestamp")
+    p.add_argument("--methods", default=DEFAULT_METHODS, help="comma-separated; parameters as name:key=value")
+    p.add_argument("--episodes", default=None, help="comma-separated episode positions (0-based), default all")
+    p.add_argument("--delay-ms", type=float, default=0.0, help="transport delay added to every input")
+    p.add_argument("--jitter-ms", type=float, default=0.0, help="uniform arrival jitter (+-) added to every input")
+    p.add_argument("--json", default=None, help="write the JSON result to this file ('-' = stdout)")
+    p.add_argument("--plot", type=Path, default=None, help="PNG: reference, input and outputs for one joint")
+    p.add_argument("--plot-joint", type=int, default=1, help="joint index for --plot")
+    p.add_argument("--dump", type=Path, default=None, help="write raw outputs (.npz) to recompute every figure")
+    p.set_defaults(run=run)
+
+
+def _parse_episodes(text: str | None) -> list[int] | None:
+    if text is None:
+        return None
+    try:
+        return [int(x) for x in text.split(",") if x.strip()]
+    except ValueError as err:
+        raise SystemExit(f"--episodes must be comma-separated integers, got {text!r}") from err
+
+
+def _table(results: dict, rate_in: float, rate_out: float) -> str:
+    head = f"{'method':34s} {'MAV':>8s} {'jerk RMS':>10s} {'latency':>8s} {'error':>8s} {'max err':>8s} {'viol':>6s} {'plan p99':>9s}"
+    units = f"{'':34s} {'rad/s²':>8s} {'rad/s³':>10s} {'ms':>8s} {'mrad':>8s} {'mrad':>8s} {'':>6s} {'ms':>9s}"
+    lines = [f"input {rate_in:g} Hz -> output {rate_out:g} Hz", head, units]
+    for name, r in results.items():
+        lines.append(
+            f"{name:34s} {r['mav']:8.3f} {r['jerk_rms']:10.0f} {r['latency_ms']:8.1f} "
+            f"{1000 * r['tracking_error']:8.2f} {1000 * r['max_error']:8.1f} {r['limit_violations']:6d} {r['plan_ms_p99']:9.3f}"
+        )
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from uttg_collect.evaluation.recording import RecordingError, load_joint_stream, select_episodes
+    from uttg_collect.evaluation.stream import benchmark
+    from uttg_collect.kinematics.robot_config import load_robot
+    from uttg_collect.methods import UnknownMethodError, parse_method
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    try:
+        for m in methods:
+            parse_method(m)
+        robot = load_robot(args.robot)
+        episodes = select_episodes(load_joint_stream(args.input, args.input_rate), _parse_episodes(args.episodes))
+    except (UnknownMethodError, RecordingError) as err:
+        print(f"uttg-evaluate stream: {err}", file=sys.stderr)
+        return 2
+    if episodes[0].values.shape[1] != robot.action_dim:
+        print(
+            f"uttg-evaluate stream: {args.input} has {episodes[0].values.shape[1]}-D actions but robot "
+            f"{robot.name!r} takes {robot.action_dim} ({', '.join(robot.action_names)})",
+            file=sys.stderr,
+        )
+        return 2
+    limits = robot.action_limits()
+    joints = np.asarray(robot.arm_indices)
+    bench = benchmark(
+        episodes, methods, args.rate_in, args.rate_out, limits, joints,
+        args.delay_ms / 1000.0, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
+    )
+    record = {
+        "rate_in": args.rate_in,
+        "rate_out": args.rate_out,
+        "robot": robot.name,
+        "delay_ms": args.delay_ms,
+        "jitter_ms": args.jitter_ms,
+        "joints": [robot.action_names[i] for i in joints],
+        "results": bench.results,
+    }
+    if args.json == "-":
+        print(json.dumps(record, indent=2))
+    else:
+        print(_table(bench.results, args.rate_in, args.rate_out))
+        if args.json:
+            Path(args.json).write_text(json.dumps(record, indent=2))
+    if args.dump:
+        arrays = {}
+        for (method, ep), out in bench.outputs.items():
+            arrays[f"out_t__{method}__{ep}"] = out.times
+            arrays[f"out_q__{method}__{ep}"] = out.positions
+        for ep in episodes:
+            arrays[f"ref_t__{ep.index}"] = ep.times
+            arrays[f"ref_q__{ep.index}"] = ep.values
+            arrays[f"in_t__{ep.index}"] = bench.inputs[ep.index].stamps
+            arrays[f"in_q__{ep.index}"] = bench.inputs[ep.index].values
+        np.savez_compressed(args.dump, **arrays)
+        log.info("raw outputs written to %s", args.dump)
+    if args.plot:
+        from uttg_collect.evaluation.plots import plot_stream
+
+        ep = episodes[0]
+        outs = {m: (bench.outputs[(m, ep.index)].times, bench.outputs[(m, ep.index)].positions) for m in methods}
+        inp = bench.inputs[ep.index]
+        plot_stream(args.plot, ep.times, ep.values, inp.stamps, inp.values, outs, args.plot_joint,
+                    robot.action_names[args.plot_joint])
+        log.info("plot written to %s", args.plot)
+    return 0

@@ -1,0 +1,47 @@
+"""Plots of a stream benchmark: reference, input and each method's output for one joint."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def plot_stream(
+    path: str | Path,
+    ref_t: np.ndarray,
+    ref_q: np.ndarray,
+    input_t: np.ndarray,
+    input_q: np.ndarray,
+    outputs: dict[str, tuple[np.ndarray, np.ndarray]],
+    joint: int,
+    joint_name: str,
+    window: tuple[float, float] | None = None,
+) -> None:
+    """Position and acceleration of ``joint`` over ``window`` (seconds), one line per method."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    lo, hi = window or (ref_t[0], ref_t[-1])
+    fig, (ax_q, ax_a) = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
+    for name, (t, q) in outputs.items():
+        m = (t >= lo) & (t <= hi)
+        ax_q.plot(t[m], q[m, joint], label=name, lw=1.2)
+        dt = t[1] - t[0]
+        acc = np.diff(q[:, joint], n=2) / dt**2
+        ax_a.plot(t[1:-1][m[1:-1]], acc[m[1:-1]], label=name, lw=0.9)
+    m = (ref_t >= lo) & (ref_t <= hi)
+    ax_q.plot(ref_t[m], ref_q[m, joint], "k.", ms=3, label="reference (native rate)")
+    m = (input_t >= lo) & (input_t <= hi)
+    ax_q.plot(input_t[m], input_q[m, joint], "rx", ms=5, label="input (re-sampled)")
+    ax_q.set_ylabel(f"{joint_name} position [rad]")
+    ax_a.set_ylabel("acceleration [rad/s²]")
+    ax_a.set_xlabel("time [s]")
+    ax_q.legend(loc="best", fontsize=8)
+    ax_q.grid(alpha=0.3)
+    ax_a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
