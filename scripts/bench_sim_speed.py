@@ -50,9 +50,11 @@ def measure(
     fps: float,
     command_source: Path | None,
     size: tuple[int, int],
+    geom_groups: tuple[int, ...] | None = None,
 ) -> dict[str, float]:
     cameras = [camera] if camera else None
-    with make_env(env_name, cameras=cameras, render=RenderConfig(width=size[0], height=size[1])) as env:
+    config = RenderConfig(width=size[0], height=size[1], geom_groups=geom_groups)
+    with make_env(env_name, cameras=cameras, render=config) as env:
         env.reset(seed=0, render=False)
         use_recording = command_source is not None and env_name.startswith("aloha")
         command = recorded_command(command_source) if use_recording else synthetic_command(env.home_action)
@@ -77,17 +79,19 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=None, help="also write the numbers here")
     args = parser.parse_args()
     cases = [
-        ("aloha physics, 50 Hz commands", "aloha_transfer_cube", 50.0, None),
-        ("aloha physics, 200 Hz commands", "aloha_transfer_cube", 200.0, None),
-        ("aloha physics, 500 Hz commands", "aloha_transfer_cube", 500.0, None),
-        ("aloha 200 Hz + top 640x480 @ 50 fps", "aloha_transfer_cube", 200.0, "top"),
-        ("franka physics, 200 Hz commands", "franka_pick_cube", 200.0, None),
-        ("franka 200 Hz + front 640x480 @ 50 fps", "franka_pick_cube", 200.0, "front"),
+        ("aloha physics, 50 Hz commands", "aloha_transfer_cube", 50.0, None, None),
+        ("aloha physics, 200 Hz commands", "aloha_transfer_cube", 200.0, None, None),
+        ("aloha physics, 500 Hz commands", "aloha_transfer_cube", 500.0, None, None),
+        ("aloha 50 Hz + top 640x480 @ 50 fps", "aloha_transfer_cube", 50.0, "top", None),
+        ("aloha 200 Hz + top 640x480 @ 50 fps", "aloha_transfer_cube", 200.0, "top", None),
+        ("franka physics, 200 Hz commands", "franka_pick_cube", 200.0, None, None),
+        ("franka 200 Hz + front 640x480 @ 50 fps", "franka_pick_cube", 200.0, "front", None),
+        ("franka ... low-poly (geom groups 0,1,3)", "franka_pick_cube", 200.0, "front", (0, 1, 3)),
     ]
     results = {}
     print(f"{'case':<42} {'sim s':>6} {'wall s':>7} {'x real time':>12}")
-    for label, env_name, rate, camera in cases:
-        r = measure(env_name, rate, args.seconds, camera, 50.0, args.input, (640, 480))
+    for label, env_name, rate, camera, groups in cases:
+        r = measure(env_name, rate, args.seconds, camera, 50.0, args.input, (640, 480), groups)
         results[label] = r
         print(f"{label:<42} {r['sim_s']:>6.2f} {r['wall_s']:>7.2f} {r['realtime_factor']:>12.1f}")
     if args.json:

@@ -37,7 +37,7 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")
 _GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold"}
-_PREDICTOR_KEYS = {"q", "sigma_mrad", "model"}
+_PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
 
 
 def available_methods() -> list[str]:
@@ -124,6 +124,8 @@ def make_follower(spec: str, limits: JointLimits, rate_in: float, rate_out: floa
             p_updates["process_noise"] = numeric["q"]
         if "sigma_mrad" in numeric:
             p_updates["measurement_std"] = numeric["sigma_mrad"] / 1000.0
+        if "blend" in numeric:
+            p_updates["blend_periods"] = numeric["blend"]
         if "model" in params:
             p_updates["model"] = params["model"]
         try:

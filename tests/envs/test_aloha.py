@@ -8,7 +8,7 @@ from scripted import aloha_transfer
 
 from uttg_collect.envs.aloha import FINGER_CLOSED, FINGER_OPEN, AlohaEnv
 from uttg_collect.envs.aloha_tasks import sample_cube
-from uttg_collect.envs.errors import InvalidSceneError
+from uttg_collect.envs.errors import EpisodeEndedError, InvalidSceneError
 
 
 def test_reset_places_the_cube_where_asked(aloha):
@@ -44,6 +44,8 @@ def test_bad_pose_is_rejected(aloha):
         aloha.reset(cube_pose=[np.nan, 0.5, 0.05])
     with pytest.raises(InvalidSceneError, match="zero quaternion"):
         aloha.reset(cube_pose=[0.1, 0.5, 0.05, 0, 0, 0, 0])
+    with pytest.raises(EpisodeEndedError, match="reset"):
+        aloha.advance_to(0.02)  # a refused reset leaves no episode to step
 
 
 def test_observation_layout_matches_gym_aloha(aloha):

@@ -83,6 +83,11 @@ def test_missing_asset_file_names_the_package():
         assets.gym_aloha_asset("no_such_scene.xml")
 
 
+def test_stepping_before_reset_is_refused():
+    with make_env("aloha_transfer_cube") as env, pytest.raises(EpisodeEndedError, match="reset"):
+        env.advance_to(0.02)
+
+
 def test_unknown_env_name():
     with pytest.raises(ValueError, match="aloha_transfer_cube"):
         make_env("aloha_folding")

@@ -51,16 +51,32 @@ def test_renderers_are_reused_and_effects_off_by_default():
         renderer = env._rig._renderers["top"]
         assert renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] == 0
         assert renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] == 0
+        assert env.model.vis.quality.offsamples == 0
         first = env.render()["top"]
         env.advance_to(0.1)
         assert env._rig._renderers["top"] is renderer
         assert env.render()["top"].shape == first.shape
 
 
-def test_shadows_can_be_turned_on():
+def test_effects_can_be_turned_on():
     model = AlohaEnv().model
-    with CameraRig(model, ["top"], RenderConfig(width=32, height=24, shadows=True)) as rig:
-        assert rig._renderers["top"].scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] == 1
+    assert model.vis.quality.offsamples == 4  # the MJCF's anti-aliasing, off by default when rendering
+    config = RenderConfig(width=32, height=24, shadows=True, reflections=True, multisamples=4)
+    with CameraRig(model, ["top"], config) as rig:
+        flags = rig._renderers["top"].scene.flags
+        assert flags[mujoco.mjtRndFlag.mjRND_SHADOW] == 1 and flags[mujoco.mjtRndFlag.mjRND_REFLECTION] == 1
+        assert model.vis.quality.offsamples == 4
+        assert rig.render(mujoco.MjData(model))["top"].shape == (24, 32, 3)
+
+
+def test_geom_groups_select_what_is_drawn():
+    with FrankaEnv(cameras=["front"], render=RenderConfig(width=64, height=48, geom_groups=(0, 1, 3))) as env:
+        low_poly = env.reset(seed=0).images["front"]
+    with FrankaEnv(cameras=["front"], render=RenderConfig(width=64, height=48)) as env:
+        visual = env.reset(seed=0).images["front"]
+    assert low_poly.shape == visual.shape and not np.array_equal(low_poly, visual)
+    with pytest.raises(ValueError, match="geom groups"):
+        RenderConfig(geom_groups=(9,))
 
 
 def test_unknown_camera_is_named():

@@ -197,3 +197,38 @@ def test_cli_video_writes_one_mp4_per_episode(recording, tmp_path):
 def test_cli_reports_a_missing_file(tmp_path):
     code = evaluate_main(["success", "--input", str(tmp_path / "none.npz"), "--task", "aloha_transfer_cube"])
     assert code == 2
+
+
+def test_cli_task_names_match_the_benchmark():
+    from uttg_collect.cli.evaluate_success import TASK_NAMES
+    from uttg_collect.evaluation.success import TASKS
+
+    assert TASK_NAMES == tuple(TASKS)
+
+
+def test_franka_recording_replays_to_success(tmp_path):
+    from scripted import franka_pick
+
+    from uttg_collect.envs.franka import FrankaEnv
+
+    with FrankaEnv() as env:
+        env.reset(seed=2)
+        pose = np.array(env.scene_state()["cube_pose"])
+        taker = _Taker(env)
+        franka_pick(taker, pose, rate=50.0)
+    actions = np.array(taker.actions)
+    path = tmp_path / "franka.npz"
+    np.savez(
+        path,
+        action=actions,
+        episode_index=np.zeros(len(actions), dtype=np.int32),
+        episodes=np.array([0]),
+        initial_cube_pose=pose[None],
+        fps=np.array(50),
+    )
+    bench = SuccessBenchmark("franka_pick_cube", load_recordings(path), ["replay"], 200.0, progress=False)
+    try:
+        assert bench.run(10.0)["replay"].successes == 1
+        assert bench.limits.names[-1] == "gripper"
+    finally:
+        bench.close()

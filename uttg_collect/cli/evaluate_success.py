@@ -58,7 +58,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--episodes", type=_int_list, default=None, help="episode ids, e.g. 0,3 or 0-9 (default all)")
     parser.add_argument("--json", dest="json_out", default=None, help="write JSON results to PATH, or - for stdout")
     parser.add_argument("--video", type=Path, default=None, help="directory for one MP4 per method and episode")
-    parser.add_argument("--video-camera", default="top", help="camera for --video (default top)")
+    parser.add_argument("--video-camera", default=None, help="camera for --video (default: top / front)")
     parser.add_argument("--video-size", type=_size, default=(640, 480), help="WIDTHxHEIGHT for --video")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)

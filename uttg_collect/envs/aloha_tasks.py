@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from uttg_collect.envs.contacts import ContactSet
 from uttg_collect.envs.poses import IDENTITY_QUAT, uniform_position
 
 RIGHT_FINGER = "vx300s_right/10_right_gripper_finger"
@@ -30,24 +31,6 @@ SOCKET_WALLS = ("socket-1", "socket-2", "socket-3", "socket-4")
 
 #: drop height of the objects at reset (they fall 3 cm onto the table, as in gym-aloha)
 OBJECT_Z = 0.05
-
-
-class ContactSet:
-    """Unordered geom-id pairs in contact in the current state."""
-
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        n = data.ncon
-        geoms = np.sort(np.asarray(data.contact.geom[:n]).reshape(n, 2), axis=1) if n else np.zeros((0, 2), int)
-        self._pairs = {(int(a), int(b)) for a, b in geoms}
-
-    def touching(self, a: int, b: int) -> bool:
-        return (min(a, b), max(a, b)) in self._pairs
-
-    def any(self, a: int, others: tuple[int, ...]) -> bool:
-        return any(self.touching(a, b) for b in others)
-
-    def any_pair(self, firsts: tuple[int, ...], b: int) -> bool:
-        return any(self.touching(a, b) for a in firsts)
 
 
 def _geom(model: mujoco.MjModel, name: str) -> int:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from uttg_collect.envs.aloha_tasks import ContactSet
+from uttg_collect.envs.contacts import ContactSet
 from uttg_collect.envs.franka_scene import (
     ARM_JOINTS,
     CUBE_HALF,

@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -133,13 +134,12 @@ def look_at_xyaxes(
 
 def build_franka_model(gains: ServoGains | None = None) -> mujoco.MjModel:
     """The compiled scene: a private copy per call (renderers resize its framebuffer); compiled once per gains."""
-    return copy.copy(_compiled_model(gains or ServoGains()))
+    return copy.copy(_compiled_model(gym_hil_asset("panda.xml"), gains or ServoGains()))
 
 
 @functools.lru_cache(maxsize=4)
-def _compiled_model(gains: ServoGains) -> mujoco.MjModel:
+def _compiled_model(path: Path, gains: ServoGains) -> mujoco.MjModel:
     # Loading the ~70 Panda/2F-85 meshes takes ~1 s; copying a compiled model ~50 ms.
-    path = gym_hil_asset("panda.xml")
     try:
         spec = mujoco.MjSpec.from_file(str(path))
         _to_position_servos(spec, gains)

@@ -1,8 +1,9 @@
 """Offscreen camera rendering: one reusable ``mujoco.Renderer`` per camera, closed cleanly.
 
-Importing the envs package selects a headless GL backend first (see :mod:`gl_setup`). Shadows and reflections
-cost ~6x per frame on a CPU (llvmpipe) and are off unless asked for. Every live rig is closed at interpreter
-exit before MuJoCo terminates the EGL display, so a forgotten ``close()`` does not print EGL errors.
+Importing the envs package selects a headless GL backend first (see :mod:`gl_setup`). Shadows, reflections
+and multisampling cost 4-10x per frame on a CPU (llvmpipe) and are off unless asked for. Every live rig is
+closed at interpreter exit before MuJoCo terminates the EGL display, so a forgotten ``close()`` does not print
+EGL errors.
 """
 
 from __future__ import annotations
@@ -26,16 +27,35 @@ logger = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class RenderConfig:
-    """Image size and the expensive effects (off by default: ~20 ms instead of ~130 ms per 640x480 frame)."""
+    """Image size and the expensive effects, all off by default.
+
+    On a CPU (llvmpipe) a 640x480 ALOHA frame takes ~12 ms plain, ~50 ms with 4x multisampling (the
+    models' default) and over 100 ms with shadows and reflections.
+    """
 
     width: int = 640
     height: int = 480
     shadows: bool = False
     reflections: bool = False
+    #: MSAA samples of the offscreen buffer (anti-aliasing); 0 = off
+    multisamples: int = 0
+    #: geom groups to draw (None = MuJoCo's default 0, 1, 2); e.g. (0, 1, 3) draws the Panda's coarse
+    #: collision meshes instead of its ~200k-triangle visual ones (~2.5x faster)
+    geom_groups: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.width <= 0 or self.height <= 0:
             raise ValueError(f"image size must be positive, got {self.width}x{self.height}")
+        if self.multisamples < 0:
+            raise ValueError(f"multisamples must be >= 0, got {self.multisamples}")
+        if self.geom_groups is not None and any(not 0 <= g < mujoco.mjNGROUP for g in self.geom_groups):
+            raise ValueError(f"geom groups must be in 0..{mujoco.mjNGROUP - 1}, got {self.geom_groups}")
+
+    def scene_option(self) -> mujoco.MjvOption:
+        option = mujoco.MjvOption()
+        if self.geom_groups is not None:
+            option.geomgroup[:] = [int(g in self.geom_groups) for g in range(mujoco.mjNGROUP)]
+        return option
 
 
 def _no_backend_message(err: BaseException) -> str:
@@ -58,9 +78,11 @@ class CameraRig:
             raise UnknownCameraError(f"unknown camera(s) {unknown}; this scene has {names}")
         if not hasattr(mujoco, "Renderer"):
             raise RenderingUnavailableError(_no_backend_message(RuntimeError("rendering disabled")))
-        # The offscreen framebuffer must be at least as large as the images.
+        # The offscreen framebuffer must be at least as large as the images; its MSAA is fixed at creation.
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.config.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.config.height)
+        model.vis.quality.offsamples = self.config.multisamples
+        self._option = self.config.scene_option()
         self._renderers: dict[str, mujoco.Renderer] = {}
         try:
             for name in cameras:
@@ -91,7 +113,7 @@ class CameraRig:
             renderer = self._renderers.get(name)
             if renderer is None:
                 raise UnknownCameraError(f"camera {name!r} was not requested at construction; have {self.cameras}")
-            renderer.update_scene(data, camera=name)
+            renderer.update_scene(data, camera=name, scene_option=self._option)
             images[name] = renderer.render()
         return images
 

@@ -88,6 +88,7 @@ class MujocoTaskEnv(ABC):
         self._command = np.asarray(self.home_action, dtype=float).copy()
         self._reset_counters()
         self._scene: dict[str, Any] = {}
+        self._was_reset = False
 
     # ------------------------------------------------------------------ robot/task definition (subclasses)
     @property
@@ -150,6 +151,7 @@ class MujocoTaskEnv(ABC):
         self._warning_baseline = [0] * len(UNSTABLE_WARNINGS)
 
     def _reset(self, seed: int | None, poses: Mapping[str, np.ndarray | None], render: bool) -> Observation:
+        self._was_reset = False  # stays so if the scene below is refused
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1)[0] & 0x7FFFFFFF)
         mujoco.mj_resetData(self.model, self.data)
@@ -161,6 +163,7 @@ class MujocoTaskEnv(ABC):
         self._reset_counters()
         self._warning_baseline = [self.data.warning[w].number for w in UNSTABLE_WARNINGS]
         self._check_stability()
+        self._was_reset = True
         return self.observe(render=render)
 
     def scene_state(self) -> dict[str, Any]:
@@ -202,6 +205,8 @@ class MujocoTaskEnv(ABC):
 
     def advance_to(self, t_end: float) -> EpisodeStatus:
         """Run every physics step that starts before ``t_end`` with the current command."""
+        if not self._was_reset:
+            raise EpisodeEndedError("no episode yet: call reset() before stepping")
         if self._done:
             raise EpisodeEndedError(f"episode ended at t={self.time:.3f} s ({self._reason}); call reset() first")
         target = math.ceil(t_end / self.dt - 1e-6)

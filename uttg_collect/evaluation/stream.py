@@ -46,7 +46,9 @@ def resample(
 ) -> InputStream:
     """What a device polled at ``rate_in`` delivers: the newest native sample at each poll, then delayed."""
     stamps = np.arange(ref_t[0], ref_t[-1] + 1e-9, 1.0 / rate_in)
-    index = np.searchsorted(ref_t, stamps + 1e-9, side="right") - 1
+    # Recordings often store float32 stamps: a native sample "at" a poll instant may sit a few 1e-7 s late.
+    tolerance = 1e-3 * float(np.median(np.diff(ref_t)))
+    index = np.searchsorted(ref_t, stamps + tolerance, side="right") - 1
     values = ref_q[index]
     arrivals = stamps + delay_s
     if jitter_s > 0:

@@ -25,11 +25,11 @@ from uttg_collect.trajectory.limits import JointLimits
 logger = logging.getLogger(__name__)
 
 REPLAY = "replay"
-#: benchmark task -> (env name, robot name for ``load_robot``)
-TASKS: dict[str, tuple[str, str]] = {
-    "aloha_transfer_cube": ("aloha_transfer_cube", "aloha"),
-    "aloha_insertion": ("aloha_insertion", "aloha"),
-    "franka_pick_cube": ("franka_pick_cube", "franka"),
+#: benchmark task -> (env name, robot name for ``load_robot``, default video camera)
+TASKS: dict[str, tuple[str, str, str]] = {
+    "aloha_transfer_cube": ("aloha_transfer_cube", "aloha", "top"),
+    "aloha_insertion": ("aloha_insertion", "aloha", "top"),
+    "franka_pick_cube": ("franka_pick_cube", "franka", "front"),
 }
 #: project-chosen planning limits used until the robot's parameter file is available (not vendor data)
 FALLBACK_VELOCITY = math.pi
@@ -221,7 +221,7 @@ class SuccessBenchmark:
     methods: list[str]
     rate_out: float
     video_dir: Path | None = None
-    video_camera: str = "top"
+    video_camera: str | None = None  # None: the task's default camera
     video_size: tuple[int, int] = (640, 480)
     factory: FollowerFactory = _default_factory
     progress: bool = True
@@ -233,7 +233,8 @@ class SuccessBenchmark:
         from uttg_collect.envs import make_env
         from uttg_collect.envs.rendering import RenderConfig
 
-        env_name, self.robot = TASKS[self.task]
+        env_name, self.robot, default_camera = TASKS[self.task]
+        self.video_camera = self.video_camera or default_camera
         cameras = [self.video_camera] if self.video_dir else None
         width, height = self.video_size
         self.env = make_env(env_name, cameras=cameras, render=RenderConfig(width=width, height=height))

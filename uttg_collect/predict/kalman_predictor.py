@@ -22,6 +22,9 @@ class PredictorConfig:
     process_noise: float = 5.0  # q_c: spectral density of the white acceleration [rad^2/s^3] (jerk for "ca")
     initial_velocity_std: float = 1.0  # [rad/s]
     min_samples: int = 3  # predictions start after this many samples
+    # Cross-fade from the previous sample's prediction to the new one over this many input periods, so
+    # the predicted path moves continuously instead of jumping by the innovation at every sample (0 = off).
+    blend_periods: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in ("cv", "ca"):
@@ -65,6 +68,7 @@ class KalmanPredictor:
 
     def reset(self) -> None:
         self._t: float | None = None
+        self._previous: tuple[float, np.ndarray] | None = None
         self._samples = 0
 
     @property
@@ -81,6 +85,7 @@ class KalmanPredictor:
         if self._t is not None and t - self._t > 5.0 * cfg.input_period:
             self.reset()
             self.resets += 1
+        self._previous = None if self._t is None else (self._t, self._filter.x.copy())
         if self._t is None:
             x = np.zeros((self.num_joints, order))
             x[:, 0] = q
@@ -94,16 +99,30 @@ class KalmanPredictor:
         self._t = float(t)
         self._samples += 1
 
-    def predict(self, t: float) -> np.ndarray | None:
-        """Expected input at time ``t`` (extrapolated from the last sample), or None while not ready."""
-        if not self.ready:
-            return None
-        h = max(float(t) - self._t, 0.0)
-        state = self._filter.x.reshape(self.num_joints, self.config.order)
+    def _extrapolate(self, stamp: float, x: np.ndarray, t: float) -> np.ndarray:
+        h = max(float(t) - stamp, 0.0)
+        state = x.reshape(self.num_joints, self.config.order)
         out = state[:, 0] + h * state[:, 1]
         if self.config.order == 3:
             out = out + 0.5 * h * h * state[:, 2]
         return out
+
+    def predict(self, t: float, now: float | None = None) -> np.ndarray | None:
+        """Expected input at time ``t`` (extrapolated from the last sample), or None while not ready.
+
+        With ``blend_periods`` > 0 and ``now`` given, the prediction cross-fades from the one made before
+        the newest sample to the current one as ``now`` advances past that sample.
+        """
+        if not self.ready:
+            return None
+        current = self._extrapolate(self._t, self._filter.x, t)
+        blend = self.config.blend_periods * self.config.input_period
+        if now is None or blend <= 0 or self._previous is None:
+            return current
+        alpha = min(max((now - self._t) / blend, 0.0), 1.0)
+        if alpha >= 1.0:
+            return current
+        return alpha * current + (1.0 - alpha) * self._extrapolate(*self._previous, t)
 
     def velocity(self) -> np.ndarray | None:
         if self._t is None:

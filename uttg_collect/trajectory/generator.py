@@ -41,8 +41,8 @@ class MotionPredictor(Protocol):
 
     def update(self, t: float, q: np.ndarray) -> None: ...
 
-    def predict(self, t: float) -> np.ndarray | None:
-        """Predicted target at absolute time ``t``, or None while not ready."""
+    def predict(self, t: float, now: float | None = None) -> np.ndarray | None:
+        """Predicted target at absolute time ``t`` as known at time ``now``, or None while not ready."""
         ...
 
 
@@ -180,10 +180,12 @@ class OnlineGenerator(Follower):
             targets = [self._queue[i][1] for i in range(n)]
             times = switch + first + cfg.input_period * np.arange(n)
             weights = np.ones(n)
-            predicted = self._prediction(switch, self._queue[n - 1][0] + cfg.horizon)
-            if predicted is not None:
+            for k in range(cfg.prediction_points):
+                predicted = self._prediction(switch, self._queue[n - 1][0] + cfg.horizon + k * cfg.input_period)
+                if predicted is None:
+                    break
                 targets.append(predicted)
-                times = np.append(times, times[-1] + cfg.horizon)
+                times = np.append(times, times[-1] + (cfg.horizon if k == 0 else cfg.input_period))
                 weights = np.append(weights, cfg.prediction_weight)
             built = self._solve(PlanRequest(switch, q, qd, qdd, times, np.array(targets), weights))
             if built is None:  # keep the running plan; try again from the next output tick
@@ -222,7 +224,7 @@ class OnlineGenerator(Follower):
             return None
         if now - self._newest[0] > self.config.stale_periods * self.config.input_period:
             return None
-        predicted = self.predictor.predict(at)
+        predicted = self.predictor.predict(at, now)
         if predicted is None or not np.all(np.isfinite(predicted)):
             return None
         return self.limits.clip_position(predicted)[0]

@@ -1,0 +1,1 @@
+"""Tests of the MuJoCo envs and the success benchmark."""

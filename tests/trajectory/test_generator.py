@@ -1,0 +1,123 @@
+"""Online generator behaviour: continuity across re-plans (H8), ramps and lag (H10, H16), bad input."""
+
+import numpy as np
+import pytest
+
+from tests.trajectory.streams import assert_feasible_and_c2, drive, bounded_limits
+from uttg_collect import metrics
+from uttg_collect.methods import UnknownMethodError, make_follower, parse_method
+from uttg_collect.trajectory.follower import InvalidTargetError, PushStatus
+from uttg_collect.trajectory.limits import JointLimits
+
+UTTG = ["uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf", "uttg-smooth", "uttg-fast"]
+
+
+def smooth_stream(rate_in=30.0, t_end=3.0, joints=3, seed=0):
+    rng = np.random.default_rng(seed)
+    freqs, phases = rng.uniform(0.2, 0.8, joints), rng.uniform(0, 6, joints)
+    t = np.arange(0, t_end, 1 / rate_in)
+    q = 0.4 * np.sin(2 * np.pi * freqs * t[:, None] + phases) + rng.normal(scale=0.001, size=(len(t), joints))
+    return [(float(ti), qi) for ti, qi in zip(t, q)]
+
+
+@pytest.mark.parametrize("method", UTTG)
+def test_h8_continuous_and_within_limits_across_replans(method):
+    lim = bounded_limits()
+    follower = make_follower(method, lim, 30.0, 200.0)
+    events = smooth_stream()
+    follower.reset(0.0, events[0][1])
+    _, states = drive(follower, events, 3.5)
+    assert_feasible_and_c2(states, 1e-3, lim)
+    assert follower.stats.plans > 50
+
+
+@pytest.mark.parametrize("method", UTTG)
+def test_output_follows_the_operator(method):
+    follower = make_follower(method, JointLimits.unlimited(3), 30.0, 200.0)
+    events = smooth_stream(seed=3)
+    follower.reset(0.0, events[0][1])
+    times, states = drive(follower, events, 3.0)
+    stamps = np.array([t for t, _ in events])
+    truth = np.array([q for _, q in events])
+    inside = (stamps > 0.5) & (stamps < 2.5)
+    result = metrics.latency(times, states[:, 0], stamps[inside], truth[inside], max_lag=0.3)
+    assert result.latency < 0.15
+    assert result.error < 0.005  # rad, after lag compensation, on a 0.4 rad motion with 1 mrad noise
+
+
+def ramp(rate_in=30.0, t_end=4.0, v=0.5):
+    t = np.arange(0, t_end, 1 / rate_in)
+    return [(float(ti), np.array([v * ti])) for ti in t]
+
+
+def measured_lag(follower, rate_in=30.0, t_end=4.0, v=0.5):
+    follower.reset(0.0, np.zeros(1))
+    times, states = drive(follower, ramp(rate_in, t_end, v), t_end, rate=200.0)
+    window = (times > 1.5) & (times < t_end - 0.5)
+    return (v * times[window] - states[window, 0, 0]) / v
+
+
+@pytest.mark.parametrize("lookahead", [1, 4, 8])
+def test_h16_precise_lag_is_queue_depth_times_input_period(lookahead):
+    follower = make_follower(f"uttg-precise:lookahead={lookahead}", JointLimits.unlimited(1), 30.0, 200.0)
+    lag = measured_lag(follower)
+    assert lag.mean() == pytest.approx(lookahead / 30.0, abs=0.4 / 30.0)
+
+
+def test_h16_rapid_lag_and_predictor_lead_on_a_ramp():
+    plain = measured_lag(make_follower("uttg-rapid", JointLimits.unlimited(1), 30.0, 200.0))
+    assert plain.mean() <= 2.5 / 30.0
+    predicted = measured_lag(make_follower("uttg-rapid+kf", JointLimits.unlimited(1), 30.0, 200.0))
+    # A noiseless ramp is exactly what a constant-velocity predictor extrapolates: the lag vanishes.
+    assert abs(predicted.mean()) < 0.1 / 30.0
+    assert predicted.max() - predicted.min() < 0.5 / 30.0
+
+
+@pytest.mark.parametrize("method", ["zoh", "linear", "ruckig"] + UTTG)
+def test_bad_samples_are_rejected_or_dropped_and_counted(method):
+    lim = bounded_limits()
+    follower = make_follower(method, lim, 30.0, 200.0)
+    follower.reset(0.0, np.zeros(3))
+    assert follower.push(0.0, np.zeros(3)) is PushStatus.ACCEPTED
+    with pytest.raises(InvalidTargetError, match="non-finite"):
+        follower.push(0.03, np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(InvalidTargetError, match="shape"):
+        follower.push(0.03, np.zeros(4))
+    assert follower.push(0.0, np.zeros(3)) is PushStatus.DROPPED_DUPLICATE
+    assert follower.push(0.033, np.full(3, 9.0)) is PushStatus.CLIPPED
+    assert follower.push(0.01, np.zeros(3)) is PushStatus.DROPPED_OUT_OF_ORDER
+    assert follower.push(1e6, np.zeros(3)) is PushStatus.DROPPED_FUTURE
+    s = follower.stats
+    assert (s.accepted, s.clipped, s.dropped_duplicate, s.dropped_out_of_order, s.dropped_future) == (2, 1, 1, 1, 1)
+    q, _, _ = follower.state(0.05)  # still usable
+    assert np.all(np.isfinite(q))
+
+
+@pytest.mark.parametrize("method", UTTG + ["ruckig"])
+def test_stall_comes_to_rest_and_huge_jump_is_reached_within_limits(method):
+    lim = bounded_limits()
+    follower = make_follower(method, lim, 30.0, 200.0)
+    events = smooth_stream(t_end=1.0)
+    events.append((1.05, np.full(3, 1.4)))  # a huge jump, then silence
+    follower.reset(0.0, events[0][1])
+    times, states = drive(follower, events, 4.0)
+    assert_feasible_and_c2(states, 1e-3, lim)
+    end = times > 3.5
+    assert np.allclose(states[end, 1], 0.0, atol=1e-9)  # at rest: never extrapolates forever
+    assert np.allclose(states[-1, 0], 1.4, atol=0.05)
+    steps = np.abs(np.diff(states[:, 0], axis=0))
+    assert steps.max() <= lim.velocity.max() * 1e-3 * (1 + 1e-6)
+
+
+def test_method_names_and_parameters():
+    assert parse_method("uttg-rapid+kf:mu=0.3:horizon_ms=30") == ("uttg-rapid+kf", {"mu": "0.3", "horizon_ms": "30"})
+    base, params = parse_method("uttg-fast:mu=0.4")
+    assert base.startswith("uttg-") and params["mu"] == "0.4"
+    with pytest.raises(UnknownMethodError, match="choose from"):
+        parse_method("spline")
+    with pytest.raises(UnknownMethodError, match="key=value"):
+        parse_method("uttg-rapid:mu")
+    with pytest.raises(UnknownMethodError, match="takes no parameter"):
+        make_follower("linear:mu=0.3", JointLimits.unlimited(1), 30, 200)
+    with pytest.raises(UnknownMethodError, match="not a number"):
+        make_follower("uttg-rapid:mu=abc", JointLimits.unlimited(1), 30, 200)
