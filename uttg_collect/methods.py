@@ -16,11 +16,13 @@ Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 from uttg_collect.predict.kalman_predictor import KalmanPredictor, PredictorConfig
 from uttg_collect.trajectory.baselines import LinearInterpolation, RuckigTracker, ZeroOrderHold
 from uttg_collect.trajectory.follower import Follower
+from uttg_collect.trajectory.grouped import GroupedFollower
 from uttg_collect.trajectory.generator import GeneratorConfig, Mode, OnlineGenerator
 from uttg_collect.trajectory.limits import JointLimits
 
@@ -36,7 +38,7 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
 }
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")
-_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold"}
+_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms"}
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
 
 
@@ -68,8 +70,20 @@ def _number(params: dict[str, str], key: str, spec: str) -> float:
         raise UnknownMethodError(f"parameter {key}={params[key]!r} of {spec!r} is not a number") from err
 
 
-def make_follower(spec: str, limits: JointLimits, rate_in: float, rate_out: float) -> Follower:
-    """A fresh follower for method ``spec`` with nominal input rate ``rate_in`` and output rate ``rate_out`` [Hz]."""
+def make_follower(
+    spec: str,
+    limits: JointLimits,
+    rate_in: float,
+    rate_out: float,
+    groups: Sequence[Sequence[int]] | None = None,
+) -> Follower:
+    """A fresh follower for method ``spec`` with nominal input rate ``rate_in`` and output rate ``rate_out`` [Hz].
+
+    ``groups`` (e.g. ``RobotConfig.actuator_groups``) splits the joints into independent actuators, each
+    with its own generator; None plans all joints together.
+    """
+    if groups is not None and len(groups) > 1:
+        return GroupedFollower(limits, groups, lambda sub: make_follower(spec, sub, rate_in, rate_out))
     name, params = parse_method(spec)
     input_period = 1.0 / rate_in
     allowed = (_GENERATOR_KEYS | _PREDICTOR_KEYS) if name.endswith("+kf") else _GENERATOR_KEYS
@@ -105,6 +119,8 @@ def make_follower(spec: str, limits: JointLimits, rate_in: float, rate_out: floa
         updates["inserted_weight"] = numeric["inserted_weight"]
     if "spacing_ms" in numeric:
         updates["knot_spacing"] = numeric["spacing_ms"] / 1000.0
+    if "grid_ms" in numeric:
+        updates["grid_latency"] = numeric["grid_ms"] / 1000.0
     if "hold" in numeric:
         updates["hold_prediction"] = bool(numeric["hold"])
     if "points" in numeric:

@@ -81,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
     bench = benchmark(
         episodes, methods, args.rate_in, args.rate_out, limits, joints,
         args.delay_ms / 1000.0, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
+        groups=robot.actuator_groups,
     )
     record = {
         "rate_in": args.rate_in,

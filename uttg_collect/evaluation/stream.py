@@ -174,6 +174,7 @@ def benchmark(
     delay_s: float = 0.0,
     jitter_s: float = 0.0,
     progress: bool = False,
+    groups: list | None = None,
 ) -> StreamBenchmark:
     """Run each method on each episode (``Episode`` objects with ``index``, ``times``, ``values``)."""
     from tqdm import tqdm
@@ -187,7 +188,7 @@ def benchmark(
     for method in methods:
         scores, plans = [], []
         for ep in episodes:
-            follower = make_follower(method, limits, rate_in, rate_out)
+            follower = make_follower(method, limits, rate_in, rate_out, groups)
             start = limits.clip_position(ep.values[0])[0]
             stream = inputs[ep.index]
             run = run_follower(follower, stream, rate_out, start, float(ep.times[-1]))

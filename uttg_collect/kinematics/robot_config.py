@@ -97,6 +97,18 @@ class RobotConfig:
         return tuple(i for i, a in enumerate(self.action) if a.gripper is not None)
 
     @property
+    def actuator_groups(self) -> tuple[tuple[int, ...], ...]:
+        """Action indices that move together: each arm (end effector chain), each gripper, then the rest.
+
+        Trajectory generators plan each group on its own, so one actuator's fast motion never slows another.
+        """
+        groups = [tuple(ee.action_indices) for ee in self.end_effectors]
+        groups += [(i,) for i in self.gripper_indices]
+        used = {i for g in groups for i in g}
+        rest = tuple(i for i in range(self.action_dim) if i not in used)
+        return tuple(groups + ([rest] if rest else []))
+
+    @property
     def arm_joint_indices(self) -> tuple[int, ...]:
         """For each entry of :attr:`arm_indices`, the index of its joint in the joint vector."""
         return tuple(self.joint_names.index(self.action[i].joint) for i in self.arm_indices)  # type: ignore[arg-type]

@@ -23,15 +23,22 @@ from typing import Protocol
 
 import numpy as np
 
+from uttg_collect.trajectory.chained import ChainedTrajectory
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
-from uttg_collect.trajectory.plan_builder import BuiltPlan, PlanRequest, build_plan
+from uttg_collect.trajectory.plan_builder import PlanRequest, build_plan
 from uttg_collect.trajectory.ptp import plan_ptp
 
 
 class Mode(enum.Enum):
     PRECISE = "precise"
     RAPID = "rapid"
+
+
+class PlanOutcome(enum.Enum):
+    SWITCHED = "switched"  # a new spline plan runs from the switch instant
+    MOVED = "moved"  # a quintic to the first target runs (the spline would have left the position limits)
+    KEPT = "kept"  # no feasible plan: the running one continues to its rest
 
 
 class MotionPredictor(Protocol):
@@ -61,10 +68,12 @@ class GeneratorConfig:
     prediction_weight: float = 0.5
     prediction_points: int = 2  # rapid mode: knots after the first one in the receding horizon
     hold_prediction: bool = False  # rapid mode: every horizon knot holds the prediction at `horizon`
+    grid_latency: float | None = None  # rapid mode: knots at newest stamp + this + k spacing (None = receding)
     knot_spacing: float | None = None  # rapid mode: spacing of the receding-horizon knots; None = input_period
     inserted_weight: float = 1.0
     stale_periods: float = 2.0  # no prediction once the newest input is this many periods old
     use_jerk: bool = True
+    jump_periods: float = 4.0  # a target farther than this many input periods at full speed gets a PTP move
 
     def __post_init__(self) -> None:
         if not self.input_period > 0 or not self.output_period > 0:
@@ -108,6 +117,7 @@ class OnlineGenerator(Follower):
         self._newest: tuple[float, np.ndarray] | None = None
         self._fresh = False
         self._renewal = np.inf
+        self._renewal_knot = np.inf
         self._last_plan_t = -np.inf
         self._hold = None
 
@@ -154,10 +164,29 @@ class OnlineGenerator(Follower):
         else:
             target = self._newest[1]
             self._fresh = False
-        self._plan = plan_ptp(t, self._hold, target, self.limits, min_duration=self.config.output_period)
+        zeros = np.zeros_like(self._hold)
+        self._move_to(t, self._hold, zeros, zeros, target)
+
+    def _move_to(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, target: np.ndarray) -> None:
+        """Synchronized quintic from the current state to ``target`` at rest; the mode loop resumes after it.
+
+        When no quintic from the moving state fits the limits, the running plan finishes its stop first.
+        """
+        move = plan_ptp(t, q, target, self.limits, qd, qdd, min_duration=self.config.output_period)
+        if move.max_ratio(self.limits) > 1.0 + 1e-6 or not self.limits.contains_range(*move.position_range(), q):
+            rest_time = self._plan.end_time
+            rest_q = self._plan.state(rest_time)[0]
+            then = plan_ptp(rest_time, rest_q, target, self.limits, min_duration=self.config.output_period)
+            move = ChainedTrajectory(self._plan, then)
+        self._plan = move
         self._renewal = self._plan.end_time
         self._last_plan_t = t
         self.stats.plans += 1
+
+    def _is_jump(self, q: np.ndarray, target: np.ndarray) -> bool:
+        """A target that even full speed needs several input periods to reach: handled like the start-up move."""
+        travel = float(np.max(np.abs(target - q) / self.limits.velocity))
+        return travel > self.config.jump_periods * self.config.input_period
 
     # -- precise mode -----------------------------------------------------------------------------
     def _advance_precise(self, t: float) -> None:
@@ -173,6 +202,9 @@ class OnlineGenerator(Follower):
             else:
                 return
             q, qd, qdd = self._plan.state(switch)
+            if self._is_jump(q, self._queue[0][1]):
+                self._move_to(switch, q, qd, qdd, self._queue.popleft()[1])
+                continue
             depth = len(self._queue)
             # Queue-depth servo: catch up when more than `lookahead` targets wait, ease off when fewer do.
             first = cfg.input_period * float(np.clip(cfg.lookahead / depth, 0.5, 2.0))
@@ -187,14 +219,15 @@ class OnlineGenerator(Follower):
                 targets.append(predicted)
                 times = np.append(times, times[-1] + (cfg.horizon if k == 0 else cfg.input_period))
                 weights = np.append(weights, cfg.prediction_weight)
-            built = self._solve(PlanRequest(switch, q, qd, qdd, times, np.array(targets), weights))
-            if built is None:  # keep the running plan; try again from the next output tick
+            outcome = self._solve(PlanRequest(switch, q, qd, qdd, times, np.array(targets), weights))
+            if outcome is PlanOutcome.KEPT:  # try again from the next output tick
                 self._renewal = np.inf if switch >= self._plan.end_time else switch + cfg.output_period
                 if self._renewal > t:
                     return
                 continue
             self._queue.popleft()
-            self._renewal = built.knot_times[0]
+            if outcome is PlanOutcome.SWITCHED:
+                self._renewal = self._renewal_knot
 
     # -- rapid mode -------------------------------------------------------------------------------
     def _advance_rapid(self, t: float) -> None:
@@ -207,15 +240,32 @@ class OnlineGenerator(Follower):
         self._fresh = False
         self._last_plan_t = t
         newest = self._newest[1]
-        times = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
+        if cfg.grid_latency is not None:
+            # Knots on a grid anchored at the newest sample: between samples every re-plan sees the same
+            # knots, so it nearly continues the previous plan instead of re-deciding it.
+            grid = self._newest[0] + cfg.grid_latency + cfg.spacing * np.arange(0, cfg.prediction_points + 2)
+            grid = grid[grid - t >= cfg.output_period][: cfg.prediction_points + 1]
+            if len(grid) == 0:
+                return
+            times = grid
+        else:
+            times = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
         targets = np.empty((len(times), self.num_joints))
         weights = np.ones(len(times))
         weights[1:] = cfg.prediction_weight
         for k, tk in enumerate(times):
-            at = t + cfg.horizon if cfg.hold_prediction else tk + cfg.horizon - cfg.spacing
+            if cfg.grid_latency is not None:
+                at = tk - cfg.grid_latency + (cfg.prediction_horizon or 0.0)
+            elif cfg.hold_prediction:
+                at = t + cfg.horizon
+            else:
+                at = tk + cfg.horizon - cfg.spacing
             predicted = self._prediction(t, at)
             targets[k] = newest if predicted is None else predicted
         q, qd, qdd = self._plan.state(t)
+        if self._is_jump(q, newest):
+            self._move_to(t, q, qd, qdd, newest)
+            return
         self._solve(PlanRequest(t, q, qd, qdd, times, targets, weights))
 
     # -- shared -----------------------------------------------------------------------------------
@@ -229,19 +279,29 @@ class OnlineGenerator(Follower):
             return None
         return self.limits.clip_position(predicted)[0]
 
-    def _solve(self, request: PlanRequest) -> BuiltPlan | None:
-        """Solve and switch to the new plan; None if it cannot meet the limits.
+    def _solve(self, request: PlanRequest) -> PlanOutcome:
+        """Solve and switch to the new plan if it is within every limit.
 
-        A rejected plan leaves the running one in charge: it is within the limits and ends at rest, so
-        the output stays feasible whatever the input does; the next re-plan starts from a later state.
+        A plan that would overshoot a position limit is replaced by a synchronized quintic to the first
+        target (which stops there) when that stays inside. Otherwise the running plan stays in charge: it
+        is within the limits and ends at rest, so the output stays feasible whatever the input does, and
+        the next re-plan starts from a later state.
         """
         cfg = self.config
         built = build_plan(
             request, self.limits, cfg.smoothing_mu, cfg.reference_period, cfg.inserted_weight, cfg.use_jerk
         )
         self.stats.plans += 1
-        if not built.feasible:
-            self.rejected_plans += 1
-            return None
-        self._plan = built.trajectory
-        return built
+        if built.feasible and built.in_range:
+            self._plan = built.trajectory
+            self._renewal_knot = float(built.knot_times[0])
+            return PlanOutcome.SWITCHED
+        if built.feasible:
+            move = plan_ptp(request.start_time, request.q, request.targets[0], self.limits, request.qd, request.qdd,
+                            min_duration=cfg.output_period)
+            if move.max_ratio(self.limits) <= 1.0 + 1e-6 and self.limits.contains_range(*move.position_range(), request.q):
+                self._plan = move
+                self._renewal = move.end_time
+                return PlanOutcome.MOVED
+        self.rejected_plans += 1
+        return PlanOutcome.KEPT

@@ -89,3 +89,14 @@ class JointLimits:
         """Clip ``q`` into ``[lower, upper]``; returns the clipped copy and how many joints were out of range."""
         clipped = np.clip(q, self.lower, self.upper)
         return clipped, int(np.count_nonzero(clipped != q))
+
+    def contains_range(self, lo: np.ndarray, hi: np.ndarray, start: np.ndarray | None = None) -> bool:
+        """True if a motion spanning ``[lo, hi]`` per joint stays inside the position limits.
+
+        A motion that starts outside (e.g. a robot parked beyond a tightened limit) may stay as far out as
+        its start, but no further.
+        """
+        lower, upper = self.lower, self.upper
+        if start is not None:
+            lower, upper = np.minimum(lower, start), np.maximum(upper, start)
+        return bool(np.all(lo >= lower - 1e-9) and np.all(hi <= upper + 1e-9))

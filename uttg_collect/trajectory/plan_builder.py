@@ -16,6 +16,15 @@ from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.time_scaling import solve_within_limits
 
 MIN_PIECES = 4
+TAIL_WEIGHT = 0.1
+
+
+def _braking_time(velocity: np.ndarray, limits: JointLimits) -> float:
+    """Time to stop from ``velocity`` at the acceleration limit, plus the jerk-limited ramps."""
+    with np.errstate(invalid="ignore"):
+        t = np.abs(velocity) / limits.acceleration + limits.acceleration / limits.jerk
+    t = t[np.isfinite(t)]
+    return float(t.max()) if t.size else 0.0
 
 
 @dataclass(frozen=True)
@@ -35,7 +44,8 @@ class PlanRequest:
 class BuiltPlan:
     trajectory: CubicTrajectory
     knot_times: np.ndarray  # absolute time of each requested target after scaling (K,)
-    feasible: bool
+    feasible: bool  # within velocity/acceleration/jerk limits
+    in_range: bool  # within position limits (or no further out than a start already beyond them)
 
 
 def _insert_points(times: np.ndarray, values: np.ndarray, inv_w: np.ndarray, inserted_inv_w: float):
@@ -64,14 +74,20 @@ def build_plan(
     rel = np.concatenate([[0.0], np.asarray(request.knot_times, dtype=float) - request.start_time])
     values = np.vstack([request.q[None, :], request.targets])
     inv_w = np.concatenate([[0.0], 1.0 / np.asarray(request.weights, dtype=float)])
+    # Every plan ends at rest; when the last interval is too short to brake from the current speed, time
+    # scaling would slow the whole plan down. A loosely weighted tail knot one braking time later gives
+    # the stop its room instead.
+    braking = _braking_time(request.qd, limits)
+    has_tail = braking > rel[-1] - rel[-2]
+    if has_tail:
+        rel = np.append(rel, rel[-1] + braking)
+        values = np.vstack([values, values[-1]])
+        inv_w = np.append(inv_w, 1.0 / TAIL_WEIGHT)
     rel, values, inv_w, is_original = _insert_points(rel, values, inv_w, 1.0 / inserted_weight)
     scaled = solve_within_limits(np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk)
     trajectory = CubicTrajectory(request.start_time, scaled.solution)
-    knot_times = request.start_time + scaled.solution.times[is_original][1:]
+    knot_times = request.start_time + scaled.solution.times[is_original][1 : len(request.knot_times) + 1]
     lo, hi = trajectory.position_range()
-    # Overshooting a position limit cannot be fixed by slowing down: such a plan is not feasible.
-    # (A start already outside the limits is tolerated as long as the plan does not go further out.)
-    in_range = np.all(lo >= np.minimum(limits.lower, request.q) - 1e-9) and np.all(
-        hi <= np.maximum(limits.upper, request.q) + 1e-9
-    )
-    return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible and in_range)
+    # Overshooting a position limit cannot be fixed by slowing down: reported separately.
+    in_range = limits.contains_range(lo, hi, request.q)
+    return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible, in_range=in_range)

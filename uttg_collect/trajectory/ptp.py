@@ -80,6 +80,20 @@ class QuinticTrajectory:
         qdd = 2 * c[2] + x * (6 * c[3] + x * (12 * c[4] + x * 20 * c[5]))
         return q, qd, qdd
 
+    def position_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact minimum and maximum position per joint over the move."""
+        lo, hi = np.empty(self.coeffs.shape[1]), np.empty(self.coeffs.shape[1])
+        for j in range(self.coeffs.shape[1]):
+            c = self.coeffs[:, j]
+            d1 = np.trim_zeros(np.polynomial.polynomial.polyder(c), "b")
+            candidates = [0.0, self.duration]
+            if d1.size > 1:
+                roots = np.polynomial.polynomial.polyroots(d1)
+                candidates += [r.real for r in roots if abs(r.imag) < 1e-9 and 0 < r.real < self.duration]
+            values = np.polynomial.polynomial.polyval(np.array(candidates), c)
+            lo[j], hi[j] = values.min(), values.max()
+        return lo, hi
+
     def jerk(self, t: float) -> np.ndarray:
         x = min(max(t - self.start_time, 0.0), self.duration)
         if x >= self.duration or t < self.start_time:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cho_solve_banded, cholesky_banded
+from scipy.linalg import lapack
 
 
 class SplineError(ValueError):
@@ -36,6 +36,21 @@ def smoothing_lambda(mu: float, t_ref: float) -> float:
     if not t_ref > 0.0:
         raise SplineError(f"T_ref must be > 0 s, got {t_ref}")
     return (1.0 - mu) / mu * t_ref**3
+
+
+def _banded_cholesky(band: np.ndarray, name: str) -> np.ndarray:
+    """LAPACK ``pbtrf`` on upper banded storage (scipy's ``cholesky_banded`` minus its per-call checks)."""
+    factor, info = lapack.dpbtrf(band)
+    if info != 0:
+        raise SplineError(f"{name} is not positive definite (LAPACK info {info}); check intervals and weights")
+    return factor
+
+
+def _banded_solve(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    solution, info = lapack.dpbtrs(factor, rhs)
+    if info != 0:
+        raise SplineError(f"banded solve failed (LAPACK info {info})")
+    return solution
 
 
 def _tridiagonal_product(diag: np.ndarray, off: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -114,8 +129,8 @@ def solve_smoothing_spline(
     a_band = np.zeros((2, n + 1))
     a_band[1] = a_diag
     a_band[0, 1:] = a_off
-    m_chol = cholesky_banded(m_band, check_finite=False)
-    a_chol = cholesky_banded(a_band, check_finite=False)
+    m_chol = _banded_cholesky(m_band, "M = A + lambda C P C")
+    a_chol = _banded_cholesky(a_band, "A")
 
     # One M-solve for [R | E^T], one A-solve for [E^T | C P C Y].
     rhs = np.zeros((n + 1, num_joints + 2))
@@ -124,14 +139,14 @@ def solve_smoothing_spline(
     rhs[-1, :num_joints] += v_end
     rhs[0, num_joints] = 1.0
     rhs[-1, num_joints + 1] = 1.0
-    sol_m = cho_solve_banded((m_chol, False), rhs, check_finite=False)
+    sol_m = _banded_solve(m_chol, rhs)
     m_free, y = sol_m[:, :num_joints], sol_m[:, num_joints:]
 
     rhs_a = np.zeros((n + 1, 4))
     rhs_a[0, 0] = 1.0
     rhs_a[-1, 1] = 1.0
     rhs_a[:, 2:] = _tridiagonal_product(c_diag, c_off, p[:, None] * _tridiagonal_product(c_diag, c_off, y))
-    sol_a = cho_solve_banded((a_chol, False), rhs_a, check_finite=False)
+    sol_a = _banded_solve(a_chol, rhs_a)
     z, x = sol_a[:, :2], sol_a[:, 2:]
 
     times = np.concatenate([[0.0], np.cumsum(intervals)])
@@ -142,7 +157,11 @@ def solve_smoothing_spline(
     inv_mu = 1.0 / mu
     k_mat = inv_mu * x[[0, -1]]  # E X
     residual = m_free[[0, -1]] - np.vstack([a0, a_end])
-    kappa = np.linalg.solve(k_mat, residual)
+    det = k_mat[0, 0] * k_mat[1, 1] - k_mat[0, 1] * k_mat[1, 0]
+    if not abs(det) > 1e-300:
+        raise SplineError("the acceleration conditions are degenerate for these intervals; add pieces")
+    kappa = np.array([k_mat[1, 1] * residual[0] - k_mat[0, 1] * residual[1],
+                      k_mat[0, 0] * residual[1] - k_mat[1, 0] * residual[0]]) / det
     accelerations = m_free - inv_mu * (x @ kappa)
     pc_m = p[:, None] * _tridiagonal_product(c_diag, c_off, accelerations)
     pc_z = p[:, None] * _tridiagonal_product(c_diag, c_off, z)

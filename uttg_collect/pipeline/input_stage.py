@@ -1,0 +1,102 @@
+"""Source samples -> joint targets for the follower: clock mapping, IK for pose samples, validation.
+
+Bad samples (NaN, wrong shape, non-orthonormal pose) are rejected, counted and logged, and the stream goes
+on. The first pose sample of an episode is solved to convergence without a step budget: getting from the
+robot's posture to the first target is the trajectory generator's point-to-point move, not IK's job; every
+later sample is one velocity-limited IK step of the sample's own period.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from uttg_collect.kinematics.errors import InvalidPoseError
+from uttg_collect.pipeline.clocks import ClockMapper
+from uttg_collect.pipeline.episode_log import EpisodeLog, InputRow
+from uttg_collect.sources.base import Sample
+
+logger = logging.getLogger(__name__)
+
+SETTLE_ITERATIONS = 200
+
+
+class InputStage:
+    """Converts :class:`Sample` objects into ``(t, q)`` targets; one instance per pipeline, reset per episode."""
+
+    def __init__(
+        self,
+        action_dim: int,
+        nominal_rate: float,
+        ik: object | None = None,
+        foreign_clock: bool = False,
+    ) -> None:
+        self.action_dim = action_dim
+        self.period = 1.0 / nominal_rate
+        self.ik = ik  # a kinematics.ik.PoseIK for pose sources
+        self.mapper = ClockMapper() if foreign_clock else None
+        self.log: EpisodeLog | None = None
+        self._last_t: float | None = None
+        self.rejected = 0
+
+    def reset(self, start_action: np.ndarray, log: EpisodeLog) -> None:
+        self.log = log
+        self._last_t = None
+        self.rejected = 0
+        if self.mapper is not None:
+            self.mapper.reset()
+        if self.ik is not None:
+            self.ik.reset(np.asarray(start_action, dtype=float))
+
+    def process(self, sample: Sample) -> tuple[int, float, np.ndarray] | None:
+        """``(log row, stamp on the pipeline clock, joint target)``, or None when the sample is rejected."""
+        assert self.log is not None, "reset() first"
+        t = self.mapper.map(sample.t, sample.t_arrival) if self.mapper is not None else float(sample.t)
+        row = InputRow(stamp_raw=float(sample.t), stamp=t, arrival=float(sample.t_arrival), seq=sample.seq,
+                       q=None if sample.q is None else np.array(sample.q, dtype=float),
+                       poses=None if sample.poses is None else np.array(sample.poses, dtype=float),
+                       gripper=None if sample.gripper is None else np.array(sample.gripper, dtype=float))
+        try:
+            if not np.isfinite(t):
+                raise ValueError(f"time stamp {sample.t} is not finite")
+            target = self._joints(row) if sample.q is not None else self._solve(row, t)
+        except (ValueError, InvalidPoseError) as err:  # InvalidPoseError is a ValueError; named for clarity
+            row.reason = str(err)
+            self.rejected += 1
+            if self.rejected <= 5 or self.rejected % 100 == 0:
+                logger.warning("input sample %d rejected (%d so far): %s", sample.seq, self.rejected, err)
+            return self.log.add_input(row), t, None  # type: ignore[return-value]
+        row.target = target
+        return self.log.add_input(row), t, target
+
+    def _joints(self, row: InputRow) -> np.ndarray:
+        q = row.q
+        if q is None or q.shape != (self.action_dim,):
+            raise ValueError(f"joint sample has shape {None if q is None else q.shape}, expected ({self.action_dim},)")
+        if not np.all(np.isfinite(q)):
+            raise ValueError("joint sample contains NaN or inf")
+        return q.copy()
+
+    def _solve(self, row: InputRow, t: float) -> np.ndarray:
+        if self.ik is None:
+            raise ValueError("pose sample, but the pipeline has no IK for this robot")
+        poses = row.poses
+        gripper = row.gripper
+        if gripper is not None:
+            if not np.all(np.isfinite(gripper)):
+                raise ValueError("gripper values contain NaN or inf")
+            gripper = np.clip(gripper, 0.0, 1.0)
+        self.ik.check_targets(poses)
+        if self._last_t is None:
+            for _ in range(SETTLE_ITERATIONS):
+                result = self.ik.solve(poses, dt=1.0, gripper=gripper)
+                if result.pos_err_mm < 1e-2 and result.rot_err_deg < 1e-2:
+                    break
+        else:
+            dt = float(np.clip(t - self._last_t, 0.2 * self.period, 5.0 * self.period))
+            result = self.ik.solve(poses, dt=dt, gripper=gripper)
+        self._last_t = t
+        row.ik_pos_err_mm = result.pos_err_mm
+        row.ik_rot_err_deg = result.rot_err_deg
+        return np.asarray(result.action, dtype=float)

@@ -1,0 +1,163 @@
+"""Everything an episode runs on, built once per session: env, robot model, IK, source, follower factory.
+
+The robot parameter file and the sim must describe the same action vector (names, order); the rig checks
+this up front so that a mismatched ``--robot``/``--env`` pair fails with a clear message, not mid-episode.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uttg_collect.sources.base import Source, SourceContext
+from uttg_collect.trajectory.follower import Follower
+from uttg_collect.trajectory.limits import JointLimits
+
+logger = logging.getLogger(__name__)
+
+#: robot name -> its default sim env
+DEFAULT_ENVS = {"aloha": "aloha_transfer_cube", "franka": "franka_pick_cube"}
+
+
+class RigError(ValueError):
+    """The robot, env and source cannot work together (wrong action layout, unknown env)."""
+
+
+@dataclass
+class RigConfig:
+    robot: str = "aloha"
+    env: str | None = None  # default: DEFAULT_ENVS[robot]
+    method: str = "uttg-smooth"
+    output_rate: float = 200.0
+    fps: float = 50.0
+    cameras: Sequence[str] = ("top",)
+    width: int = 640
+    height: int = 480
+    geom_groups: tuple[int, ...] | None = None
+    watchdog_s: float = 0.5
+    tail_s: float = 0.5
+    #: PlaCo posture-task weight toward home for pose inputs: keeps a 6-DoF wrist from flipping its roll
+    #: joints by ~pi when the path crosses the wrist singularity (costs < 1 mm of pose error near home)
+    ik_posture_weight: float | None = 1e-4
+    #: normalized gripper range the planner may overshoot by (the sim clips into 0..1, see planning_limits)
+    gripper_margin: float = 1.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def env_name(self) -> str:
+        if self.env:
+            return self.env
+        if self.robot not in DEFAULT_ENVS:
+            raise RigError(f"robot {self.robot!r} has no default env; pass --env one of {sorted(DEFAULT_ENVS.values())}")
+        return DEFAULT_ENVS[self.robot]
+
+
+def planning_limits(limits: JointLimits, gripper_indices: Sequence[int], margin: float) -> JointLimits:
+    """The follower's limits: the robot's, with each gripper's 0..1 position range widened by ``margin``.
+
+    The generator rejects any plan whose spline overshoots a position limit. A gripper is commanded to its
+    limits all the time (fully open = 1, closed = 0), and a smoothing spline toward a target on the limit
+    overshoots it slightly, so every re-plan would be rejected and the command would freeze. Letting the
+    plan overshoot the normalized gripper range is harmless: the sim clips the gripper command into 0..1.
+    """
+    lower, upper = limits.lower.copy(), limits.upper.copy()
+    idx = list(gripper_indices)
+    lower[idx] -= margin
+    upper[idx] += margin
+    return JointLimits(lower, upper, limits.velocity, limits.acceleration, limits.jerk, limits.names)
+
+
+class Rig:
+    """Env + robot + IK + source, opened together and closed together."""
+
+    def __init__(self, config: RigConfig, source: Source) -> None:
+        from uttg_collect.envs import make_env
+        from uttg_collect.envs.rendering import RenderConfig
+        from uttg_collect.kinematics import load_robot
+        from uttg_collect.kinematics.fk import ForwardKinematics
+        from uttg_collect.methods import make_follower
+        from uttg_collect.pipeline.input_stage import InputStage
+
+        if config.output_rate <= 0 or config.fps <= 0:
+            raise RigError(f"output rate and fps must be > 0, got {config.output_rate} and {config.fps}")
+        self.config = config
+        self.env_name = config.env_name
+        self.robot = load_robot(config.robot)
+        try:
+            self.env = make_env(self.env_name)
+        except ValueError as err:
+            raise RigError(str(err)) from err
+        if tuple(self.env.action_names) != tuple(self.robot.action_names):
+            self.env.close()
+            raise RigError(
+                f"robot {config.robot!r} has actions {list(self.robot.action_names)} but env {self.env_name!r} "
+                f"expects {list(self.env.action_names)}; pick the robot the env was built for"
+            )
+        self.limits = self.robot.action_limits()
+        self.planning_limits = planning_limits(self.limits, self.robot.gripper_indices, config.gripper_margin)
+        self.fk = ForwardKinematics(self.robot)
+        self.source = source
+        self.render_config = RenderConfig(width=config.width, height=config.height, geom_groups=config.geom_groups)
+        self._make_follower = make_follower
+        make_follower(config.method, self.planning_limits, source.nominal_rate, config.output_rate)  # fail early
+        self.ik = None
+        if source.kind == "poses":
+            from uttg_collect.kinematics.ik import PoseIK
+
+            self.ik = PoseIK(self.robot, dt=1.0 / source.nominal_rate, posture_weight=config.ik_posture_weight)
+        self.input_stage = InputStage(self.robot.action_dim, source.nominal_rate, self.ik, source.foreign_clock)
+        self._opened = False
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        return tuple(self.config.cameras)
+
+    def source_context(self, now: object) -> SourceContext:
+        return SourceContext(
+            action_names=tuple(self.robot.action_names),
+            home_action=np.asarray(self.env.home_action, dtype=float),
+            num_end_effectors=len(self.robot.end_effectors),
+            gripper_indices=tuple(self.robot.gripper_indices),
+            now=now,  # type: ignore[arg-type]
+            env_name=self.env_name,
+        )
+
+    def open_source(self, now: object) -> None:
+        self.source.open(self.source_context(now))
+        self._opened = True
+
+    @property
+    def source_opened(self) -> bool:
+        return self._opened
+
+    def fk_action(self, action: np.ndarray) -> np.ndarray:
+        return self.fk.from_action(action)
+
+    def new_follower(self) -> Follower:
+        return self._make_follower(self.config.method, self.planning_limits, self.source.nominal_rate,
+                                   self.config.output_rate)
+
+    def describe(self) -> dict:
+        lim = self.limits
+        return {
+            "robot": self.robot.name,
+            "env": self.env_name,
+            "method": self.config.method,
+            "rates": {"input_hz": self.source.nominal_rate, "output_hz": self.config.output_rate,
+                      "dataset_fps": self.config.fps},
+            "limits": {"names": list(lim.names), "lower": lim.lower.tolist(), "upper": lim.upper.tolist(),
+                       "velocity": lim.velocity.tolist(), "acceleration": lim.acceleration.tolist(),
+                       "jerk": lim.jerk.tolist()},
+            "cameras": list(self.cameras),
+            "image_size": [self.config.height, self.config.width],
+        }
+
+    def close(self) -> None:
+        try:
+            if self._opened:
+                self.source.close()
+        finally:
+            self.env.close()

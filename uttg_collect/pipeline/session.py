@@ -1,0 +1,162 @@
+"""A recording session: episodes one after the other, each saved (or discarded) in the dataset.
+
+Episode ``i`` of the dataset uses scene seed ``seed + i``, so a resumed dataset continues the sequence and a
+re-recorded episode gets the same scene again. A progress bar per episode shows frames, the sim/real-time
+factor and the successes so far.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from uttg_collect.pipeline.clocks import SimClock, WallClock
+from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec
+from uttg_collect.pipeline.episode_end import EpisodeEvents
+from uttg_collect.pipeline.episode_meta import episode_meta
+from uttg_collect.pipeline.frames import Frame, FrameSink
+from uttg_collect.pipeline.rig import Rig
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class SessionSettings:
+    num_episodes: int = 3
+    episode_time_s: float = 12.0
+    seed: int = 0
+    clock: str = "sim"  # "sim" or "wall"
+    task: str = ""
+    labels: dict[str, Any] = field(default_factory=dict)
+    progress: bool = True
+    #: give up after this many consecutive discarded (re-recorded) episodes
+    max_retries: int = 100
+
+
+@dataclass
+class SessionSummary:
+    saved: list[int] = field(default_factory=list)
+    successes: int = 0
+    discarded: int = 0
+    stop_reason: str | None = None
+    results: list[EpisodeResult] = field(default_factory=list)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / len(self.saved) if self.saved else 0.0
+
+
+class _Tee:
+    def __init__(self, sinks: list[FrameSink]) -> None:
+        self.sinks = sinks
+
+    def add_frame(self, frame: Frame) -> None:
+        for sink in self.sinks:
+            sink.add_frame(frame)
+
+
+class RecordingSession:
+    """Runs ``settings.num_episodes`` episodes on ``rig`` into ``recorder`` (a ``DatasetRecorder`` or None)."""
+
+    def __init__(
+        self,
+        rig: Rig,
+        settings: SessionSettings,
+        recorder: Any | None = None,
+        events: EpisodeEvents | None = None,
+        display: FrameSink | None = None,
+        on_episode: Callable[[EpisodeResult, int | None], None] | None = None,
+    ) -> None:
+        if settings.clock not in ("sim", "wall"):
+            raise ValueError(f"clock must be 'sim' or 'wall', got {settings.clock!r}")
+        if rig.source.live and settings.clock == "sim":
+            raise ValueError(f"source {rig.source.name!r} reads live input and needs the wall clock (--clock wall)")
+        self.rig = rig
+        self.settings = settings
+        self.recorder = recorder
+        self.events = events or EpisodeEvents()
+        self.display = display
+        self.on_episode = on_episode
+        self._next_index = recorder.next_index if recorder is not None else 0
+        self.clock = WallClock() if settings.clock == "wall" else SimClock()
+        if not rig.source_opened:
+            rig.open_source(self.clock.now)
+
+    def _run_one(self, spec: EpisodeSpec, sink: FrameSink | None, progress) -> EpisodeResult:
+        if self.settings.clock == "wall":
+            from uttg_collect.pipeline.live_loop import run_episode_live
+
+            return run_episode_live(self.rig, spec, sink, self.events, progress, self.clock)
+        from uttg_collect.pipeline.sim_loop import run_episode_sim
+
+        return run_episode_sim(self.rig, spec, sink, self.events, progress, self.clock)
+
+    def run(self) -> SessionSummary:
+        from tqdm import tqdm
+
+        summary = SessionSummary()
+        sinks = [s for s in (self.recorder, self.display) if s is not None]
+        sink = _Tee(sinks) if sinks else None
+        retries = 0
+        fps = self.rig.config.fps
+        while len(summary.saved) < self.settings.num_episodes:
+            index = self._next_index
+            spec = EpisodeSpec(index=index, seed=self.settings.seed + index, time_limit_s=self.settings.episode_time_s,
+                               scene_poses=self.rig.source.initial_scene(index))
+            self.events.clear()
+            total = int(math.ceil(self.settings.episode_time_s * fps - 1e-9))
+            bar = tqdm(total=total, desc=f"episode {index}", unit="frame", leave=True,
+                       disable=not self.settings.progress, dynamic_ncols=True)
+            started = time.perf_counter()
+
+            def progress(n: int, t: float, success: bool, bar=bar, started=started) -> None:
+                bar.update(n + 1 - bar.n)
+                if n % 10 == 0:
+                    wall = time.perf_counter() - started
+                    ok = summary.successes + int(success)
+                    bar.set_postfix_str(f"{t / wall if wall > 0 else 0:.1f}x real time, success {ok}/"
+                                        f"{len(summary.saved) + 1}", refresh=False)
+
+            try:
+                result = self._run_one(spec, sink, progress)
+            finally:
+                bar.close()
+            summary.results.append(result)
+            saved_as = self._finish(result, summary)
+            if self.on_episode is not None:
+                self.on_episode(result, saved_as)
+            if saved_as is None:
+                retries = retries + 1 if not result.stop_session else retries
+                if retries > self.settings.max_retries:
+                    summary.stop_reason = f"{retries} episodes in a row were discarded"
+                    break
+            else:
+                retries = 0
+            if result.stop_session:
+                summary.stop_reason = result.reason
+                break
+        return summary
+
+    def _finish(self, result: EpisodeResult, summary: SessionSummary) -> int | None:
+        """Save or discard the episode in the dataset; returns its dataset index when saved."""
+        status = "success" if result.success else "no success"
+        if result.discard or result.frames == 0:
+            summary.discarded += 1
+            if self.recorder is not None:
+                self.recorder.discard_episode()
+            logger.info("episode %d discarded (%s)", result.index, result.reason)
+            return None
+        index = result.index
+        if self.recorder is not None:
+            meta = episode_meta(self.rig, result, self.settings.task, self.settings.labels)
+            index = self.recorder.save_episode(meta, result.log.arrays())
+        self._next_index = index + 1
+        summary.saved.append(index)
+        summary.successes += int(result.success)
+        logger.info("episode %d saved: %d frames, %s (reward %.0f), %s, %.1fx real time", index, result.frames,
+                    status, result.max_reward, result.reason, result.realtime_factor)
+        return index

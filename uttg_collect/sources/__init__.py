@@ -1,0 +1,1 @@
+"""Input sources: scripted operator, recordings, network pose streams, LeRobot leader arms (see ``base``)."""

@@ -1,0 +1,55 @@
+"""Independent actuator groups (each arm, each gripper) with their own generator.
+
+UTTG shares the knot vector across joints, so time scaling slows every joint to the pace of the worst one.
+That is right within one arm (its joints must stay synchronized) but wrong across independent actuators: a
+gripper snapping shut, or the other arm of a bimanual robot, must not stall an arm. Each group gets its own
+follower of the same method; validation, clipping and stamp checks happen once, for the whole vector.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from uttg_collect.trajectory.follower import Follower, State
+from uttg_collect.trajectory.limits import JointLimits
+
+
+class GroupedFollower(Follower):
+    def __init__(
+        self,
+        limits: JointLimits,
+        groups: Sequence[Sequence[int]],
+        make_member: Callable[[JointLimits], Follower],
+    ) -> None:
+        super().__init__(limits)
+        self.groups = [np.asarray(g, dtype=int) for g in groups]
+        covered = np.sort(np.concatenate(self.groups)) if self.groups else np.zeros(0, int)
+        if not np.array_equal(covered, np.arange(limits.num_joints)):
+            raise ValueError(
+                f"joint groups {[g.tolist() for g in self.groups]} must cover joints 0..{limits.num_joints - 1} once each"
+            )
+        self.members = [make_member(limits.subset(g)) for g in self.groups]
+        for member in self.members:
+            member.max_future_s = np.inf  # the group checks stamps once, for the whole vector
+
+    @property
+    def plans(self) -> int:
+        return sum(m.stats.plans for m in self.members)
+
+    def _reset(self, t: float, q: np.ndarray) -> None:
+        for group, member in zip(self.groups, self.members):
+            member.reset(t, q[group])
+
+    def _push(self, t: float, q: np.ndarray) -> None:
+        for group, member in zip(self.groups, self.members):
+            member.push(t, q[group])
+        self.stats.plans = self.plans
+
+    def _state(self, t: float) -> State:
+        out = np.empty((3, self.num_joints))
+        for group, member in zip(self.groups, self.members):
+            out[:, group] = member.state(t)
+        self.stats.plans = self.plans
+        return out[0], out[1], out[2]
