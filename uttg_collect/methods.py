@@ -7,7 +7,10 @@ Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizo
 ``mu``          smoothing trade-off (0.999 precise, 0.5 rapid)
 ``t_ref_ms``    lambda normalisation period (default: the input period)
 ``lookahead``   precise mode: queue depth (latency ~ lookahead x input period)
-``horizon_ms``  predictor horizon: how far ahead of the newest sample the lead/predicted point sits
+``horizon_ms``  predictor lead: how far ahead of the newest sample the predicted points look
+``points``      number of predicted points after the newest target
+``grid_ms``     rapid mode: knots at (newest stamp + grid_ms + k x spacing) instead of a receding horizon
+``spacing_ms``  rapid mode: knot spacing (default: the input period); ``hold`` 1 = hold one prediction
 ``weight``      data weight of the predicted point
 ``q``           predictor process noise q_c; ``sigma_mrad`` its measurement noise; ``model`` cv|ca
 ``jerk``        1/0: include jerk in time scaling (default 1)
@@ -33,8 +36,10 @@ class UnknownMethodError(ValueError):
 
 #: Tuned operating points (see README "Benchmarks"): name -> (base method, parameters).
 PRESETS: dict[str, tuple[str, dict[str, str]]] = {
-    "uttg-smooth": ("uttg-rapid+kf", {"mu": "0.5"}),
-    "uttg-fast": ("uttg-rapid+kf", {"mu": "0.5", "horizon_ms": "60"}),
+    # Knots on a grid 1.5 input periods after each sample, one predicted point, strong smoothing.
+    "uttg-smooth": ("uttg-rapid+kf", {"grid_ms": "60", "horizon_ms": "0", "points": "1", "mu": "0.5", "q": "2"}),
+    # Knots one input period after each sample, led by the predictor by the same amount, light smoothing.
+    "uttg-fast": ("uttg-rapid+kf", {"grid_ms": "40", "horizon_ms": "40", "points": "1", "mu": "0.8", "q": "5"}),
 }
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")

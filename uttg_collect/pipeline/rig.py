@@ -102,7 +102,9 @@ class Rig:
         self.source = source
         self.render_config = RenderConfig(width=config.width, height=config.height, geom_groups=config.geom_groups)
         self._make_follower = make_follower
-        make_follower(config.method, self.planning_limits, source.nominal_rate, config.output_rate)  # fail early
+        self.groups = self.robot.actuator_groups  # each arm and gripper planned on its own
+        make_follower(config.method, self.planning_limits, source.nominal_rate, config.output_rate,
+                      groups=self.groups)  # fail early on a bad method spec
         self.ik = None
         if source.kind == "poses":
             from uttg_collect.kinematics.ik import PoseIK
@@ -138,7 +140,7 @@ class Rig:
 
     def new_follower(self) -> Follower:
         return self._make_follower(self.config.method, self.planning_limits, self.source.nominal_rate,
-                                   self.config.output_rate)
+                                   self.config.output_rate, groups=self.groups)
 
     def describe(self) -> dict:
         lim = self.limits
