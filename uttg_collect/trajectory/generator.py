@@ -68,6 +68,7 @@ class GeneratorConfig:
     prediction_weight: float = 0.5
     prediction_points: int = 2  # rapid mode: knots after the first one in the receding horizon
     hold_prediction: bool = False  # rapid mode: every horizon knot holds the prediction at `horizon`
+    replan_every_tick: bool = True  # rapid mode: re-plan every output period (paper), or only on new input
     grid_latency: float | None = None  # rapid mode: knots at newest stamp + this + k spacing (None = receding)
     knot_spacing: float | None = None  # rapid mode: spacing of the receding-horizon knots; None = input_period
     inserted_weight: float = 1.0
@@ -235,7 +236,7 @@ class OnlineGenerator(Follower):
         cfg = self.config
         if t < self._renewal:  # the start-up move is still running; the newest input waits
             return
-        if not self._fresh and t - self._last_plan_t < cfg.output_period - 1e-9:
+        if not self._fresh and (not cfg.replan_every_tick or t - self._last_plan_t < cfg.output_period - 1e-9):
             return
         self._fresh = False
         self._last_plan_t = t
