@@ -17,7 +17,9 @@ DEFAULT_METHODS = "zoh,linear,ruckig,uttg-precise,uttg-rapid,uttg-precise+kf,utt
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("stream", help="re-sample a recorded stream, run methods, print metrics")
-    p.add_argument("--input", required=True, type=Path, help=".npz with timestamp (N,), action (N, J) [, episode_index]")
+    p.add_argument("--input", required=True, type=Path,
+                   help=".npz with timestamp (N,) and action (N, J) joint targets, or pose (N, [2,] 4, 4) "
+                        "[+ gripper (N, [2])] end-effector targets solved through IK; optional episode_index")
     p.add_argument("--robot", default="aloha", help="robot name (aloha, franka) or parameter file path")
     p.add_argument("--rate-in", type=float, default=25.0, help="input rate the methods see [Hz]")
     p.add_argument("--rate-out", type=float, default=200.0, help="output (servo) rate [Hz]")
@@ -60,13 +62,24 @@ def run(args: argparse.Namespace) -> int:
     from uttg_collect.kinematics.robot_config import load_robot
     from uttg_collect.methods import UnknownMethodError, parse_method
 
+    from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream, solve_episodes
+    from uttg_collect.kinematics.errors import RobotConfigError
+
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    inputs, ik_summary = None, {}
     try:
         for m in methods:
             parse_method(m)
         robot = load_robot(args.robot)
-        episodes = select_episodes(load_joint_stream(args.input, args.input_rate), _parse_episodes(args.episodes))
-    except (UnknownMethodError, RecordingError) as err:
+        if not args.input.is_file():
+            raise RecordingError(f"input file {args.input} does not exist")
+        wanted = _parse_episodes(args.episodes)
+        if is_pose_file(args.input):
+            pose_episodes = select_episodes(load_pose_stream(args.input, args.input_rate), wanted)
+            episodes, inputs, ik_summary = solve_episodes(robot, pose_episodes, args.rate_in)
+        else:
+            episodes = select_episodes(load_joint_stream(args.input, args.input_rate), wanted)
+    except (UnknownMethodError, RecordingError, RobotConfigError) as err:
         print(f"uttg-evaluate stream: {err}", file=sys.stderr)
         return 2
     if episodes[0].values.shape[1] != robot.action_dim:
@@ -81,8 +94,10 @@ def run(args: argparse.Namespace) -> int:
     bench = benchmark(
         episodes, methods, args.rate_in, args.rate_out, limits, joints,
         args.delay_ms / 1000.0, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
-        groups=robot.actuator_groups,
+        groups=robot.actuator_groups, inputs=inputs,
     )
+    for result in bench.results.values():
+        result.update(ik_summary)
     record = {
         "rate_in": args.rate_in,
         "rate_out": args.rate_out,

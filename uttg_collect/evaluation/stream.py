@@ -49,12 +49,16 @@ def resample(
     # Recordings often store float32 stamps: a native sample "at" a poll instant may sit a few 1e-7 s late.
     tolerance = 1e-3 * float(np.median(np.diff(ref_t)))
     index = np.searchsorted(ref_t, stamps + tolerance, side="right") - 1
-    values = ref_q[index]
-    arrivals = stamps + delay_s
+    return delayed(InputStream(stamps=stamps, arrivals=stamps.copy(), values=ref_q[index]), delay_s, jitter_s, seed)
+
+
+def delayed(stream: InputStream, delay_s: float = 0.0, jitter_s: float = 0.0, seed: int = 0) -> InputStream:
+    """The same samples arriving ``delay_s`` later, with uniform +-``jitter_s`` (never before their stamp)."""
+    arrivals = stream.stamps + delay_s
     if jitter_s > 0:
-        arrivals = arrivals + np.random.default_rng(seed).uniform(-jitter_s, jitter_s, len(stamps))
-        arrivals = np.maximum(arrivals, stamps)
-    return InputStream(stamps=stamps, arrivals=arrivals, values=values)
+        arrivals = arrivals + np.random.default_rng(seed).uniform(-jitter_s, jitter_s, len(arrivals))
+        arrivals = np.maximum(arrivals, stream.stamps)
+    return InputStream(stamps=stream.stamps, arrivals=arrivals, values=stream.values)
 
 
 def reference_at(ref_t: np.ndarray, ref_q: np.ndarray, stamps: np.ndarray) -> np.ndarray:
@@ -175,13 +179,20 @@ def benchmark(
     jitter_s: float = 0.0,
     progress: bool = False,
     groups: list | None = None,
+    inputs: dict[int, InputStream] | None = None,
 ) -> StreamBenchmark:
-    """Run each method on each episode (``Episode`` objects with ``index``, ``times``, ``values``)."""
+    """Run each method on each episode (``Episode`` objects with ``index``, ``times``, ``values``).
+
+    ``inputs`` (per episode index) replaces the default re-sampling, e.g. for IK-solved pose streams.
+    """
     from tqdm import tqdm
 
     from uttg_collect.methods import make_follower
 
-    inputs = {ep.index: resample(ep.times, ep.values, rate_in, delay_s, jitter_s, seed=ep.index) for ep in episodes}
+    if inputs is None:
+        inputs = {ep.index: resample(ep.times, ep.values, rate_in, delay_s, jitter_s, seed=ep.index) for ep in episodes}
+    elif delay_s or jitter_s:
+        inputs = {k: delayed(v, delay_s, jitter_s, seed=k) for k, v in inputs.items()}
     results: dict[str, dict] = {}
     outputs: dict[tuple[str, int], FollowerRun] = {}
     bar = tqdm(total=len(methods) * len(episodes), disable=not progress, desc="stream", unit="episode")

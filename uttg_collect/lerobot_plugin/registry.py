@@ -37,7 +37,8 @@ class SceneSnapshot:
 
     ``episode`` counts scene resets (the dataset's episode index under ``lerobot-record``), ``time`` is the
     simulated time since that reset [s], ``measured`` the robot's joints in the action layout ``(A,)``,
-    ``objects`` the task objects' free-joint poses ``(K*7,)``, ``scene`` the episode's initial conditions.
+    ``objects`` the task objects' free-joint poses ``(K*7,)``, ``scene`` the episode's initial conditions,
+    ``resets`` how many scene resets happened so far (a re-recorded episode keeps its index, not this count).
     """
 
     episode: int
@@ -45,6 +46,7 @@ class SceneSnapshot:
     measured: np.ndarray
     objects: np.ndarray
     scene: dict = field(default_factory=dict)
+    resets: int = 0
 
 
 class SimLink(Protocol):

@@ -54,12 +54,27 @@ class FramePipe:
         self._thread = threading.Thread(target=self._run, name="uttg-frames", daemon=True)
         self.error: BaseException | None = None
         self.frames = 0
+        self._ready = threading.Event()
         self._thread.start()
+        # GL context creation and the first render (shader compilation) take tens of milliseconds and hold the
+        # GIL in places: get them done before any clock starts.
+        self._ready.wait(timeout=60.0)
+        if self.error is not None:
+            raise self.error
 
     def _run(self) -> None:
         renderer = FrameRenderer(self.model, self.cameras, self.render_config)
         data = mujoco.MjData(self.model)
         try:
+            try:
+                if self.cameras:
+                    mujoco.mj_forward(self.model, data)
+                    renderer.render(data)
+            except BaseException as err:  # noqa: BLE001 - e.g. no OpenGL: raised by the constructor
+                self.error = err
+                return
+            finally:
+                self._ready.set()
             while True:
                 item = self._queue.get()
                 if item is None:

@@ -1,0 +1,80 @@
+"""Episodes on the wall clock: servo thread at the output rate, frames aside, watchdog, failures, interrupts."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+import uttg_collect.envs  # noqa: F401
+from tests.pipeline.helpers import WaveSource
+from uttg_collect.kinematics import load_robot
+from uttg_collect.pipeline.clocks import WallClock
+from uttg_collect.pipeline.episode import EpisodeSpec
+from uttg_collect.pipeline.episode_end import EpisodeEvents
+from uttg_collect.pipeline.frames import ListSink
+from uttg_collect.pipeline.live_loop import run_episode_live
+from uttg_collect.pipeline.rig import Rig, RigConfig
+
+HOME = load_robot("aloha").home_action
+
+
+def _run(source, time_limit: float, events: EpisodeEvents | None = None, **kwargs):
+    clock = WallClock()
+    rig = Rig(RigConfig(robot="aloha", **{"cameras": (), **kwargs}), source)
+    rig.open_source(clock.now)
+    sink = ListSink()
+    try:
+        return run_episode_live(rig, EpisodeSpec(0, 0, time_limit), sink, events, clock=clock), sink
+    finally:
+        rig.close()
+
+
+def test_servo_ticks_on_the_wall_clock_and_frames_are_all_kept() -> None:
+    result, sink = _run(WaveSource(HOME, duration_s=5.0), 1.0, fps=20, cameras=("top",), width=64, height=48)
+    t, _ = result.log.commands()
+    assert result.clock == "wall" and result.reason == "time limit"
+    assert len(t) == 200 and np.allclose(np.diff(t), 0.005)
+    late = np.asarray(result.log.command_late)
+    assert np.median(late) < 1e-3 and late.max() < 0.05  # loose: the CI machine is shared
+    assert result.frames == 20 == len(sink.frames) and sink.frames[-1].images["top"].shape == (48, 64, 3)
+    assert 0.95 < result.wall_s < 3.0
+
+
+def test_watchdog_rests_the_command_during_a_stall_and_input_resumes() -> None:
+    source = WaveSource(HOME, amplitude=0.3, duration_s=5.0, gap=(0.4, 1.3))
+    result, _ = _run(source, 1.8, watchdog_s=0.3)
+    assert result.counters["watchdog_stalls"] == 1
+    t, q = result.log.commands()
+    during = (t > 1.1) & (t < 1.3)
+    assert np.abs(np.diff(q[during], axis=0)).max() < 1e-6  # at rest while no input comes
+    after = t > 1.5
+    assert np.abs(np.diff(q[after], axis=0)).max() > 1e-5  # moving again
+
+
+def test_source_failure_ends_the_episode_at_rest() -> None:
+    result, _ = _run(WaveSource(HOME, amplitude=0.3, duration_s=5.0, fail_at=0.5), 5.0, tail_s=0.1)
+    assert result.reason.startswith("source failed: test source unplugged")
+    _, q = result.log.commands()
+    assert np.abs(q[-1] - q[-2]).max() < 1e-6 and result.wall_s < 4.0
+
+
+def test_interrupt_discards_the_episode() -> None:
+    events = EpisodeEvents()
+    threading.Timer(0.3, events.request, args=("interrupt",)).start()
+    result, _ = _run(WaveSource(HOME, duration_s=5.0), 5.0, events)
+    assert result.reason == "interrupted" and result.discard and result.stop_session
+    assert result.wall_s < 2.0
+
+
+def test_live_sources_are_refused_on_the_sim_clock() -> None:
+    from uttg_collect.pipeline.session import RecordingSession, SessionSettings
+
+    source = WaveSource(HOME, live=True)
+    rig = Rig(RigConfig(robot="aloha", cameras=()), source)
+    try:
+        with pytest.raises(ValueError, match="wall clock"):
+            RecordingSession(rig, SessionSettings(clock="sim"))
+    finally:
+        rig.env.close()

@@ -1,0 +1,21 @@
+"""``--robot.type=uttg_sim_franka``: the Franka Panda pick-cube MuJoCo scene as a LeRobot robot."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.cameras.configs import CameraConfig
+from lerobot.robots.config import RobotConfig
+
+from uttg_collect.lerobot_plugin.config_sim_robot import UttgSimRobotConfig
+from uttg_collect.lerobot_plugin.config_uttg_mujoco import UttgMujocoCameraConfig
+
+
+def _franka_cameras() -> dict[str, CameraConfig]:
+    return {name: UttgMujocoCameraConfig(width=320, height=240) for name in ("front", "wrist")}
+
+
+@RobotConfig.register_subclass("uttg_sim_franka")
+@dataclass(kw_only=True)
+class UttgSimFrankaConfig(UttgSimRobotConfig):
+    cameras: dict[str, CameraConfig] = field(default_factory=_franka_cameras)
