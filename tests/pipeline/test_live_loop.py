@@ -78,3 +78,44 @@ def test_live_sources_are_refused_on_the_sim_clock() -> None:
             RecordingSession(rig, SessionSettings(clock="sim"))
     finally:
         rig.env.close()
+
+
+def test_pose_stream_drives_the_robot_through_ik() -> None:
+    import socket
+    import time
+
+    from uttg_collect.sources.pose_codec import encode
+    from uttg_collect.sources.pose_stream import PoseStreamSource
+
+    source = PoseStreamSource(port=0, rate_hz=30.0)
+    clock = WallClock()
+    rig = Rig(RigConfig(robot="aloha", cameras=()), source)
+    rig.open_source(clock.now)
+    start = rig.fk_action(HOME)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def send() -> None:
+        time.sleep(0.1)
+        for k in range(40):
+            poses = start.copy()
+            poses[1, 1, 3] += 0.04 * np.sin(np.pi * k / 40)  # right TCP sideways and back
+            sock.sendto(encode(1000 + k, 50.0 + k / 30, poses, [0.1, 0.8]), source.address)
+            if k == 10:
+                sock.sendto(b'{"seq": 5, "poses": "garbage"}', source.address)
+            time.sleep(1 / 30)
+
+    sender = threading.Thread(target=send)
+    sender.start()
+    try:
+        result = run_episode_live(rig, EpisodeSpec(0, 0, 1.8), None, clock=clock)
+    finally:
+        sender.join()
+        sock.close()
+        rig.close()
+    arrays = result.log.arrays()
+    accepted = np.isin(arrays["target_status"], (0, 1))
+    assert accepted.sum() >= 35 and source.stats["dropped_malformed"] == 1
+    assert np.all(arrays["input_stamp"][accepted] <= arrays["input_arrival"][accepted] + 1e-9)  # mapped clock
+    _, q = result.log.commands()
+    assert np.ptp(q[:, 7]) > 0.02  # the right waist followed the sideways motion
+    assert q[-1, 13] == pytest.approx(0.8, abs=0.05)  # gripper from the datagrams

@@ -3,11 +3,13 @@
 Threads (the calling thread only waits, so signal handlers and keys stay responsive):
 
 - input: polls the source, runs the input stage (IK for poses) and queues joint targets;
-- servo (``uttg-servo``): at each tick ``t_k`` it sends the command computed *before* the tick, then steps
-  the sim to ``t_k+1``, snapshots any dataset frame due, publishes the scene, pushes queued targets into the
-  follower, lets the watchdog look, and computes the next command (the generator plans inside
-  ``state()``). Sending a precomputed command is what keeps the send instant on the grid whatever a plan
-  costs; the price is one output period of latency;
+- planner: pushes the queued targets into the follower (planning on each input, as in the paper; the
+  watchdog looks here) and samples it ``command_lookahead_s`` ahead of the wall clock into a command buffer
+  (the generator plans inside ``state()``);
+- servo (``uttg-servo``): at each tick ``t_k`` it sends the buffered command for ``t_k``, steps the sim to
+  ``t_k+1``, snapshots any dataset frame due and publishes the scene. Sending precomputed commands keeps
+  the send instant on the grid whatever a plan costs (a slow plan is absorbed by the buffer; if it runs
+  dry the last command is held and counted); the price is the lookahead in latency (10 ms by default);
 - frames (:mod:`frame_pipe`): renders each frame snapshot and hands it to the sink, so slow rendering or
   encoding never delays a tick. Snapshots are small and queue unbounded: no frame is ever dropped, the
   frame thread just catches up after the episode.
@@ -15,11 +17,14 @@ Threads (the calling thread only waits, so signal handlers and keys stay respons
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import logging
 import queue
 import threading
 import time
+
+import numpy as np
 
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
 from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn, follower_summary
@@ -88,14 +93,44 @@ def run_episode_live(
             if not samples:
                 source.wait(0.002)
 
+    lookahead = max(1, int(round(rig.config.command_lookahead_s / dt)))
+    planned: collections.deque[tuple[int, np.ndarray]] = collections.deque()
+    counters = {"command_underruns": 0}
+
+    def planner_loop() -> None:
+        k, was_stalled = 0, False
+        while not stop.is_set():
+            horizon = int(clock.now() / dt) + lookahead
+            while k <= horizon and not stop.is_set():
+                while True:
+                    try:
+                        row, stamp, target = inbox.get_nowait()
+                    except queue.Empty:
+                        break
+                    if controller.feeding:
+                        push_target(follower, log, watchdog, clock.now(), row, stamp, target)
+                stalled = controller.feeding and watchdog.stalled(clock.now())
+                if stalled and not was_stalled:
+                    logger.warning("no input for %.2f s: the command comes to rest until input resumes",
+                                   watchdog.timeout_s)
+                was_stalled = stalled
+                planned.append((k, follower.state(k * dt)[0]))
+                k += 1
+            clock.sleep_until((k - lookahead) * dt, spin=False)
+
     def servo_loop() -> None:
         frames = FrameSchedule(rig.config.fps)
-        q = follower.state(0.0)[0]
+        q = obs.qpos.copy()  # at rest where the follower was reset; the planner's tick 0 is the same
         k = 0
-        was_stalled = False
         while True:
             t = k * dt
             late = clock.sleep_until(t)
+            while planned and planned[0][0] < k:
+                planned.popleft()
+            if planned and planned[0][0] == k:
+                q = planned.popleft()[1]
+            elif k > 0:
+                counters["command_underruns"] += 1  # the planner fell behind: hold the last command
             env.set_command(q)
             applied = env.command
             log.add_command(t, q, late)
@@ -107,26 +142,16 @@ def run_episode_live(
                 log.frame_t.append(tf)
             status = env.advance_to(t_next)
             view.publish(t_next, env.observe(render=False).qpos, env.object_state())
-            while True:
-                try:
-                    row, stamp, target = inbox.get_nowait()
-                except queue.Empty:
-                    break
-                if controller.feeding:
-                    push_target(follower, log, watchdog, t_next, row, stamp, target)
-            stalled = controller.feeding and watchdog.stalled(t_next)
-            if stalled and not was_stalled:
-                logger.warning("no input for %.2f s: the command comes to rest until input resumes", watchdog.timeout_s)
-            was_stalled = stalled
-            failure = source.failure() or _thread_failure(inputs, "input") or _pipe_failure(pipe)
+            failure = (source.failure() or _thread_failure(inputs, "input") or _thread_failure(planner, "planner")
+                       or _pipe_failure(pipe))
             outcome = controller.step(t_next, q, source.finished(), failure, status.reason if status.done else None)
             if outcome is not None:
                 state["outcome"] = outcome
                 return
-            q = follower.state(t_next)[0]
             k += 1
 
     inputs = _Worker("uttg-input", input_loop)
+    planner = _Worker("uttg-planner", planner_loop)
     servo = _Worker("uttg-servo", servo_loop)
     source.start_episode(EpisodeContext(spec.index, spec.seed, view, scene))
     on_frame = None if progress is None else (lambda n, t: progress(n, t, env.success))
@@ -135,6 +160,7 @@ def run_episode_live(
         pipe = FramePipe(env.model, rig.cameras, rig.render_config, sink, on_frame, maxsize=0)
         clock.start()
         inputs.start()
+        planner.start()
         servo.start()
         try:
             while servo.is_alive():
@@ -145,11 +171,13 @@ def run_episode_live(
                 (events or controller.events).request("interrupt")
                 servo.join()
             inputs.join(timeout=2.0)
+            planner.join(timeout=2.0)
             source.stop_episode()
             with contextlib.suppress(BaseException):
                 pipe.close()
-    if servo.error is not None:
-        raise servo.error
+    for worker in (servo, planner):
+        if worker.error is not None:
+            raise worker.error
     if pipe.error is not None:
         raise pipe.error
     outcome: EpisodeOutcome = state["outcome"]
@@ -161,7 +189,7 @@ def run_episode_live(
         success=status.success, max_reward=status.max_reward, scene=scene, log=log,
         follower_stats=follower_summary(follower), source_stats=dict(source.stats),
         counters={"input_rejected": stage.rejected, "watchdog_stalls": watchdog.stalls,
-                  "clipped_commands": status.clipped_commands},
+                  "clipped_commands": status.clipped_commands, **counters},
     )
 
 

@@ -39,6 +39,8 @@ class RigConfig:
     geom_groups: tuple[int, ...] | None = None
     watchdog_s: float = 0.5
     tail_s: float = 0.5
+    #: wall clock: how far ahead of each tick its command is computed (absorbs slow plans) [s]
+    command_lookahead_s: float = 0.01
     #: PlaCo posture-task weight toward home for pose inputs: keeps a 6-DoF wrist from flipping its roll
     #: joints by ~pi when the path crosses the wrist singularity (costs < 1 mm of pose error near home)
     ik_posture_weight: float | None = 1e-4

@@ -74,6 +74,7 @@ class RuckigTracker(Follower):
         self._input.max_acceleration = np.minimum(limits.acceleration, _UNLIMITED).tolist()
         self._input.max_jerk = np.minimum(limits.jerk, _UNLIMITED).tolist()
         self._trajectory = ruckig.Trajectory(n)
+        self.failures = 0  # calculations Ruckig refused
 
     def _reset(self, t: float, q: np.ndarray) -> None:
         self._rest = q
@@ -86,15 +87,22 @@ class RuckigTracker(Follower):
     def _state(self, t: float) -> State:
         if self._target is not None:
             q, qd, qdd = self._current(t)
+            # Round-off residue (1e-17 rad/s) on a trajectory's end state can make Ruckig's solver fail.
+            qd, qdd = np.where(np.abs(qd) < 1e-9, 0.0, qd), np.where(np.abs(qdd) < 1e-9, 0.0, qdd)
             inp = self._input
             inp.current_position, inp.current_velocity, inp.current_acceleration = q.tolist(), qd.tolist(), qdd.tolist()
             inp.target_position = self._target.tolist()
             inp.target_velocity = [0.0] * len(q)
             inp.target_acceleration = [0.0] * len(q)
-            result = self._otg.calculate(inp, self._trajectory)
-            if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-                raise RuntimeError(f"ruckig failed with {result} for target {self._target}")
-            self._start = t
+            trajectory = ruckig.Trajectory(self.num_joints)
+            try:
+                result = self._otg.calculate(inp, trajectory)
+            except ruckig.RuckigError:
+                result = None
+            if result in (ruckig.Result.Working, ruckig.Result.Finished):
+                self._trajectory, self._start = trajectory, t
+            else:  # keep following the previous trajectory (it ends at rest)
+                self.failures += 1
             self._target = None
         return self._current(t)
 

@@ -92,6 +92,12 @@ class CubicTrajectory:
         x = (tau - self.times[k])[:, None]
         return self.values[k] + x * (self._b[k] + x * (0.5 * self.accelerations[k] + x * self._j[k] / 6.0))
 
+    def position_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cheap outer bounds of the position per joint (triangle inequality on each piece)."""
+        dt = self.intervals[:, None]
+        reach = np.abs(self._b) * dt + np.abs(self.accelerations[:-1]) * dt**2 / 2 + np.abs(self._j) * dt**3 / 6
+        return (self.values[:-1] - reach).min(axis=0), (self.values[:-1] + reach).max(axis=0)
+
     def position_range(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact minimum and maximum position per joint ``(J,)`` over the whole plan."""
         s, b, m, j = self.values[:-1], self._b, self.accelerations[:-1], self._j

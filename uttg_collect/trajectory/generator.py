@@ -5,13 +5,15 @@ Two modes (the paper's):
 - **precise** (mu ~ 0.999): targets queue up (at most 50); each plan runs through the queue at the nominal
   input period and only its first segment is executed; at that knot the next plan starts from the exact
   state. Every waypoint is passed; latency ~ queue depth x input period (``lookahead``).
-- **rapid** (mu = 0.5): the newest target wins; every output period the plan is re-solved from the current
-  state through the future knots (previous end, newest point). Lower latency, more smoothing.
+- **rapid** (mu = 0.5): the newest target wins; the plan is re-solved from the current state every output
+  period (or on each input) through a few knots ahead: by default a receding horizon (now + k x spacing),
+  or a grid anchored at the newest sample's stamp (``grid_latency``). Lower latency, more smoothing.
 
 Both start with a synchronized quintic from the robot's state to the first target, impose the exact
 (q, qd, qdd) of the running plan at every switch (C2 across re-plans), end every plan at rest (an input stall
-comes to rest by itself) and are time-scaled into the limits. An optional predictor (``MotionPredictor``)
-adds a point one horizon ahead, and in rapid mode leads the newest target by the horizon.
+comes to rest by itself) and are time-scaled into the limits; a plan that cannot meet them is not used.
+A target too far for a spline (a jump) gets a quintic move like the start. An optional predictor
+(``MotionPredictor``) supplies predicted knots after the newest target (and in rapid mode leads it).
 """
 
 from __future__ import annotations
@@ -66,7 +68,7 @@ class GeneratorConfig:
     max_queue: int = 50
     prediction_horizon: float | None = None  # None = one input period
     prediction_weight: float = 0.5
-    prediction_points: int = 2  # rapid mode: knots after the first one in the receding horizon
+    prediction_points: int = 2  # predicted knots after the newest target (rapid: without predictor, held)
     hold_prediction: bool = False  # rapid mode: every horizon knot holds the prediction at `horizon`
     replan_every_tick: bool = True  # rapid mode: re-plan every output period (paper), or only on new input
     grid_latency: float | None = None  # rapid mode: knots at newest stamp + this + k spacing (None = receding)

@@ -87,7 +87,9 @@ def build_plan(
     scaled = solve_within_limits(np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk)
     trajectory = CubicTrajectory(request.start_time, scaled.solution)
     knot_times = request.start_time + scaled.solution.times[is_original][1 : len(request.knot_times) + 1]
-    lo, hi = trajectory.position_range()
-    # Overshooting a position limit cannot be fixed by slowing down: reported separately.
-    in_range = limits.contains_range(lo, hi, request.q)
+    # Overshooting a position limit cannot be fixed by slowing down: reported separately. The exact
+    # range (root finding) is only needed when the cheap bounds touch a limit.
+    in_range = limits.contains_range(*trajectory.position_bounds(), request.q) or limits.contains_range(
+        *trajectory.position_range(), request.q
+    )
     return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible, in_range=in_range)

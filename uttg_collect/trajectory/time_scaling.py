@@ -71,6 +71,10 @@ def solve_within_limits(
     """Solve the plan, then stretch intervals until every piece is within limits (or iterations run out)."""
     intervals = np.array(intervals, dtype=float)
     original_duration = float(intervals.sum())
+    # Data that itself moves faster than the velocity limit needs at least that much stretch: start there.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        data_speed = (np.abs(np.diff(data, axis=0)) / limits.velocity).max(axis=1) / intervals
+    intervals = intervals * np.maximum(np.nan_to_num(data_speed, nan=0.0) * OVERSHOOT, 1.0)
     unlimited = not (
         np.isfinite(limits.velocity).any()
         or np.isfinite(limits.acceleration).any()

@@ -1,0 +1,94 @@
+"""Live-mode servo timing: how far each output tick's command send lands from its ideal instant.
+
+    uv run python scripts/bench_live_jitter.py [--rate 200] [--seconds 20] [--camera] [--json out.json]
+
+Runs the wall-clock pipeline (servo thread, input thread, frame thread) with the scripted ALOHA operator
+(the env is simulated in lock-step with the wall clock) and reports the send lateness ``t_send - t_k``
+(p50/p99/max) and the period jitter ``|(t_send,k+1 - t_send,k) - T|``. Target: p99 <= 1 ms at 200 Hz on an
+idle machine. ``--camera`` also renders and encodes one 640x480 camera at 50 fps while it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+import uttg_collect.envs  # noqa: E402,F401
+from uttg_collect.pipeline.clocks import WallClock  # noqa: E402
+from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
+from uttg_collect.pipeline.live_loop import run_episode_live  # noqa: E402
+from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
+from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rate", type=float, default=200.0, help="output (servo) rate [Hz]")
+    parser.add_argument("--seconds", type=float, default=20.0, help="measured time (scripted episodes, repeated)")
+    parser.add_argument("--method", default="uttg-smooth")
+    parser.add_argument("--camera", action="store_true", help="record one 640x480 camera at 50 fps meanwhile")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.WARNING)
+    cameras = ("top",) if args.camera else ()
+    rig = Rig(RigConfig(robot="aloha", method=args.method, output_rate=args.rate, fps=50, cameras=cameras),
+              ScriptedSource(25.0))
+    clock = WallClock()
+    rig.open_source(clock.now)
+    sink = None
+    if args.camera:
+        from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
+
+        sink = DatasetRecorder(DatasetSpec("local/jitter", Path(tempfile.mkdtemp()) / "ds", 50, "aloha",
+                                           tuple(rig.robot.action_names), cameras, 480, 640, "jitter"))
+    late, send_times, measured, episode = [], [], 0.0, 0
+    load_before = os.getloadavg()
+    try:
+        while measured < args.seconds:
+            length = min(12.0, args.seconds - measured)
+            result = run_episode_live(rig, EpisodeSpec(episode, episode, length), sink, clock=clock)
+            t, _ = result.log.commands()
+            lateness = np.asarray(result.log.command_late)
+            late.append(lateness[1:])  # tick 0 waits for the thread start-up
+            send_times.append((t + lateness)[1:])
+            measured += result.sim_s
+            episode += 1
+            if sink is not None:
+                sink.discard_episode()
+    finally:
+        if sink is not None:
+            sink.close()
+        rig.close()
+    lateness_ms = 1e3 * np.concatenate(late)
+    period_err_ms = 1e3 * np.abs(np.concatenate([np.diff(s) for s in send_times]) - 1.0 / args.rate)
+    report = {
+        "rate_hz": args.rate, "seconds": measured, "ticks": int(lateness_ms.size), "camera": bool(args.camera),
+        "method": args.method, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "cpus": os.cpu_count(),
+        "load_avg_before": load_before, "load_avg_after": os.getloadavg(),
+        "lateness_ms": {"p50": float(np.percentile(lateness_ms, 50)), "p99": float(np.percentile(lateness_ms, 99)),
+                        "p999": float(np.percentile(lateness_ms, 99.9)), "max": float(lateness_ms.max())},
+        "period_jitter_ms": {"p50": float(np.percentile(period_err_ms, 50)),
+                             "p99": float(np.percentile(period_err_ms, 99)), "max": float(period_err_ms.max())},
+        "ticks_over_1ms": int((lateness_ms > 1.0).sum()),
+    }
+    lat, per = report["lateness_ms"], report["period_jitter_ms"]
+    print(f"{report['ticks']} ticks at {args.rate:g} Hz{' + camera' if args.camera else ''}: lateness p50 "
+          f"{lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.2f} ms; period jitter p99 "
+          f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late")
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

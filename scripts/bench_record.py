@@ -1,0 +1,113 @@
+"""Recording benchmarks: scripted task success through IK + UTTG, and recording throughput.
+
+    uv run python scripts/bench_record.py [--seeds 20] [--method uttg-smooth] [--json out.json]
+    uv run python scripts/bench_record.py --skip-success --throughput-episodes 3
+
+- success: the scripted operator (default noise) solves ALOHA transfer cube and Franka pick-and-lift on the
+  simulated clock for seeds 0..N-1, no cameras; reported per robot with the failures' reasons.
+- throughput: ``uttg-record``'s pipeline writing a LeRobot dataset with one 640x480 camera at 50 fps (ALOHA
+  top), simulated seconds per wall second over whole episodes including each episode's save.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import platform
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+import uttg_collect.envs  # noqa: E402,F401  (headless GL before mujoco)
+from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
+from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
+from uttg_collect.pipeline.sim_loop import run_episode_sim  # noqa: E402
+from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
+
+
+def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
+    from tqdm import tqdm
+
+    rig = Rig(RigConfig(robot=robot, method=method, output_rate=output_rate, cameras=()), ScriptedSource(25.0))
+    rig.open_source(lambda: 0.0)
+    results = []
+    started = time.perf_counter()
+    try:
+        for seed in tqdm(range(seeds), desc=f"{robot} success", unit="ep"):
+            r = run_episode_sim(rig, EpisodeSpec(seed, seed, 14.0))
+            results.append({"seed": seed, "success": r.success, "max_reward": r.max_reward, "reason": r.reason,
+                             "rejected_plans": r.follower_stats.get("rejected_plans"), "wall_s": r.wall_s})
+    finally:
+        rig.close()
+    ok = sum(r["success"] for r in results)
+    return {"robot": robot, "env": rig.env_name, "method": method, "seeds": seeds, "successes": ok,
+            "success_rate": ok / seeds, "wall_s": time.perf_counter() - started,
+            "failures": [r for r in results if not r["success"]]}
+
+
+def throughput(episodes: int, method: str, vcodec: str, output_rate: float) -> dict:
+    from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
+    from uttg_collect.pipeline.session import RecordingSession, SessionSettings
+
+    tmp = Path(tempfile.mkdtemp(prefix="uttg_bench_"))
+    rig = Rig(RigConfig(robot="aloha", method=method, output_rate=output_rate, fps=50, cameras=("top",),
+                        width=640, height=480), ScriptedSource(25.0))
+    try:
+        recorder = DatasetRecorder(DatasetSpec("local/bench", tmp / "ds", 50, "aloha", tuple(rig.robot.action_names),
+                                               ("top",), 480, 640, "bench", vcodec=vcodec))
+        session = RecordingSession(rig, SessionSettings(num_episodes=episodes, episode_time_s=12.0, progress=False),
+                                   recorder)
+        started = time.perf_counter()
+        summary = session.run()
+        wall = time.perf_counter() - started
+        recorder.close()
+        sim = sum(r.sim_s for r in summary.results)
+        frames = sum(r.frames for r in summary.results)
+        size_mb = sum(p.stat().st_size for p in (tmp / "ds").rglob("*") if p.is_file()) / 1e6
+    finally:
+        rig.close()
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {"episodes": episodes, "camera": "top 640x480", "fps": 50, "vcodec": vcodec, "method": method,
+            "sim_s": sim, "wall_s": wall, "frames": frames, "realtime_factor": sim / wall,
+            "loop_realtime_factor": [r.realtime_factor for r in summary.results], "dataset_mb": size_mb,
+            "successes": summary.successes}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--robots", default="aloha,franka")
+    parser.add_argument("--method", default="uttg-smooth")
+    parser.add_argument("--output-rate", type=float, default=200.0)
+    parser.add_argument("--throughput-episodes", type=int, default=2)
+    parser.add_argument("--vcodec", default="libsvtav1")
+    parser.add_argument("--skip-success", action="store_true")
+    parser.add_argument("--skip-throughput", action="store_true")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.WARNING)
+    report: dict = {"machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
+                                "load_avg": os.getloadavg()}, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
+    if not args.skip_success:
+        report["success"] = [success(r, args.seeds, args.method, args.output_rate) for r in args.robots.split(",")]
+        for s in report["success"]:
+            print(f"{s['robot']:7s} {s['env']:22s} {s['method']}: {s['successes']}/{s['seeds']} "
+                  f"({100 * s['success_rate']:.0f} %) in {s['wall_s']:.0f} s")
+    if not args.skip_throughput:
+        t = report["throughput"] = throughput(args.throughput_episodes, args.method, args.vcodec, args.output_rate)
+        print(f"throughput: {t['sim_s']:.1f} sim s in {t['wall_s']:.1f} wall s = {t['realtime_factor']:.2f}x real time "
+              f"(one 640x480 camera at 50 fps, {t['vcodec']}, {t['frames']} frames, {t['dataset_mb']:.1f} MB)")
+    report["machine"]["load_avg_end"] = os.getloadavg()
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

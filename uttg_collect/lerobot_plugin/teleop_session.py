@@ -1,0 +1,200 @@
+"""Wiring of one connected ``uttg`` teleoperator: robot model, action keys, source, IK, generator, clock.
+
+Everything that can be checked before the first ``get_action()`` is checked here, so a bad flag fails at
+``connect()`` with a message naming it: the generator spec, the source type, a scripted source without a sim
+robot, an inner teleoperator whose joints are not the robot's.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uttg_collect.lerobot_plugin.action_keys import check_inner_keys, robot_action_keys
+from uttg_collect.lerobot_plugin.command_pipeline import CommandPipeline
+from uttg_collect.lerobot_plugin.config_uttg import UttgConfig
+from uttg_collect.lerobot_plugin.errors import PluginConfigError
+from uttg_collect.lerobot_plugin.registry import SimLink, SimRobotRegistry
+from uttg_collect.lerobot_plugin.scene_views import LinkedSceneView, RestingSceneView
+from uttg_collect.sources.base import Source, SourceContext, SourceError
+from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
+
+logger = logging.getLogger(__name__)
+
+CLOCKS = ("auto", "sim", "wall")
+
+
+def resolve_model(config: UttgConfig, link: SimLink | None) -> str:
+    """The kinematic model: ``--teleop.robot_model`` or the linked sim robot's (they must agree)."""
+    if link is not None:
+        if config.robot_model and config.robot_model != link.robot_model:
+            raise PluginConfigError(
+                f"--teleop.robot_model={config.robot_model} but the linked sim robot is {link.robot_model!r}; "
+                "drop --teleop.robot_model or link another robot with --teleop.sim_robot_id"
+            )
+        return link.robot_model
+    if not config.robot_model:
+        raise PluginConfigError(
+            "the uttg teleoperator needs the robot's joint limits: with a robot that is not a uttg sim robot, give "
+            "--teleop.robot_model (aloha, franka, or a robot parameter file made by `uttg-config generate`)"
+        )
+    return config.robot_model
+
+
+def method_spec(config: UttgConfig) -> str:
+    from uttg_collect.cli.record_config import MODES, method_for
+
+    if config.method:
+        return config.method
+    if config.mode not in MODES:
+        raise PluginConfigError(f"--teleop.mode={config.mode!r} is not one of {', '.join(MODES)}")
+    return method_for(config.mode, config.predict)
+
+
+def choose_clock(config: UttgConfig, link: SimLink | None, source: Source) -> str:
+    if config.clock not in CLOCKS:
+        raise PluginConfigError(f"--teleop.clock must be one of {', '.join(CLOCKS)}, got {config.clock!r}")
+    if config.clock == "sim" or (config.clock == "auto" and link is not None and not source.live):
+        if link is None:
+            raise PluginConfigError("--teleop.clock=sim needs a uttg sim robot (--robot.type=uttg_sim_aloha|"
+                                    "uttg_sim_franka); use --teleop.clock=wall with other robots")
+        if source.live:
+            raise PluginConfigError(f"--teleop.source.type={source.name} is live input: it needs --teleop.clock=wall "
+                                    "(or auto)")
+        return "sim"
+    return "wall"
+
+
+@dataclass
+class TeleopSession:
+    """A connected teleoperator's parts; ``command()`` is the current joint command ``(A,)``."""
+
+    keys: tuple[str, ...]
+    source: Source
+    pipeline: CommandPipeline
+    driver: Any
+    link: SimLink | None
+    method: str
+
+    def command(self) -> np.ndarray:
+        return self.driver.command()
+
+    def close(self) -> None:
+        try:
+            self.driver.close()
+        finally:
+            if self.link is not None:
+                self.link.set_scene_provider(None)
+            self.source.close()
+            logger.info("uttg teleoperator closed: %s", self.pipeline.summary())
+
+
+def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSession:
+    """Build, check and start everything (see module docstring)."""
+    from uttg_collect.kinematics import load_robot
+    from uttg_collect.methods import UnknownMethodError, make_follower
+    from uttg_collect.pipeline.input_stage import InputStage
+    from uttg_collect.pipeline.rig import planning_limits
+    from uttg_collect.pipeline.source_factory import build_source
+
+    if not isinstance(config.source, SourceConfig):
+        raise PluginConfigError(f"--teleop.source.type must be one of {sorted(SourceConfig.get_known_choices())}, "
+                                f"got {type(config.source).__name__}")
+    if config.rate_out <= 0 or config.watchdog_s <= 0:
+        raise PluginConfigError("--teleop.rate_out and --teleop.watchdog_s must be > 0")
+    link = registry.find(config.sim_robot_id)
+    if config.source.type == "scripted":
+        link = registry.require(config.sim_robot_id, "--teleop.source.type=scripted (it watches the simulated scene)")
+    model = resolve_model(config, link)
+    robot = load_robot(model)
+    keys = robot_action_keys(robot.action_names, link, config.action_suffix)
+    method = method_spec(config)
+    source = build_source(config.source, model)
+    clock = choose_clock(config, link, source)
+    limits = planning_limits(robot.action_limits(), robot.gripper_indices, 1.0)
+    try:
+        make_follower(method, limits, source.nominal_rate, config.rate_out, groups=robot.actuator_groups)
+    except (UnknownMethodError, ValueError) as err:
+        raise PluginConfigError(f"--teleop.method/--teleop.mode: {err}") from err
+
+    home = np.asarray(link.home_action if link is not None else robot.home_action, dtype=float)
+    fk = _lazy_fk(robot)
+    view = LinkedSceneView(link, fk) if link is not None else RestingSceneView(home, fk)
+    ik = None
+    if source.kind == "poses":
+        from uttg_collect.kinematics.ik import PoseIK
+
+        ik = PoseIK(robot, dt=1.0 / source.nominal_rate, posture_weight=config.ik_posture_weight)
+    stage = InputStage(robot.action_dim, source.nominal_rate, ik, source.foreign_clock)
+    lower, upper = robot.action_limits().lower, robot.action_limits().upper
+    pipeline = CommandPipeline(
+        source, stage,
+        lambda: make_follower(method, limits, source.nominal_rate, config.rate_out, groups=robot.actuator_groups),
+        lower, upper, home, config.watchdog_s,
+    )
+    if clock == "sim":
+        from uttg_collect.lerobot_plugin.sim_driver import SimClockDriver
+
+        driver: Any = SimClockDriver(pipeline, link, view, config.rate_out)  # type: ignore[arg-type]
+    else:
+        from uttg_collect.lerobot_plugin.live_driver import WallClockDriver
+
+        driver = WallClockDriver(pipeline, config.rate_out, view, link, config.first_input_timeout_s)
+
+    if isinstance(config.source, LeaderSourceConfig):
+        _check_leader(config.source, source, robot.action_names, keys)
+    context = SourceContext(
+        action_names=tuple(robot.action_names), home_action=home, num_end_effectors=len(robot.end_effectors),
+        gripper_indices=tuple(robot.gripper_indices), now=driver.now, env_name=link.env_name if link else "",
+    )
+    if clock == "wall":
+        driver.clock.start()  # sources stamp on this clock from open() on
+    try:
+        source.open(context)
+    except SourceError:
+        source.close()
+        raise
+    if link is not None:
+        link.set_scene_provider(source.initial_scene)
+    driver.start()
+    logger.info("uttg teleoperator: %s source (%g Hz) -> %s at %g Hz on the %s clock, robot model %s%s",
+                source.name, source.nominal_rate, method, config.rate_out, clock, model,
+                f", linked to sim robot {link.env_name}" if link is not None else "")
+    return TeleopSession(keys=keys, source=source, pipeline=pipeline, driver=driver, link=link, method=method)
+
+
+def _check_leader(config: LeaderSourceConfig, source: Any, names: tuple[str, ...], keys: tuple[str, ...]) -> None:
+    """Create the inner LeRobot teleoperator (not yet connected) and refuse joints that are not the robot's."""
+    if config.mapping != "joints" or config.joint_map or config.teleop is None:
+        return  # an explicit joint map or FK mapping: the source checks its own entries
+    from lerobot.teleoperators import make_teleoperator_from_config
+
+    from uttg_collect.sources.base import SourceStartError
+
+    try:
+        source.teleop = make_teleoperator_from_config(config.teleop)
+    except Exception as err:  # noqa: BLE001 - LeRobot raises ValueError/ImportError/device errors
+        raise SourceStartError(f"leader: cannot create teleoperator {config.teleop.type}: {err}") from err
+    try:
+        inner = list(source.teleop.action_features)
+    except Exception:  # noqa: BLE001 - some devices only know their features once connected
+        logger.debug("inner teleoperator features unavailable before connect", exc_info=True)
+        return
+    check_inner_keys(config.teleop.type, inner, names, keys)
+
+
+def _lazy_fk(robot: Any):
+    """FK (pinocchio) built on first use: joint sources never need it."""
+    holder: dict[str, Any] = {}
+
+    def fk(action: np.ndarray) -> np.ndarray:
+        if "fk" not in holder:
+            from uttg_collect.kinematics.fk import ForwardKinematics
+
+            holder["fk"] = ForwardKinematics(robot)
+        return holder["fk"].from_action(action)
+
+    return fk
