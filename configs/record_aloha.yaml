@@ -21,7 +21,7 @@ watchdog_s: 0.5
 dataset:
   repo_id: local/uttg_aloha_transfer_cube
   num_episodes: 10
-  episode_time_s: 12.0
+  episode_time_s: 14.0
   fps: 50                 # dataset frame rate, independent of input/output rates
   video: true
   vcodec: libsvtav1

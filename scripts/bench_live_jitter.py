@@ -31,6 +31,14 @@ from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
 from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
 
 
+def baseline(rate: float, seconds: float = 3.0) -> dict:
+    """The machine's own scheduling noise: lateness of a bare sleep_until loop, nothing else running."""
+    clock = WallClock()
+    clock.start()
+    late = 1e3 * np.array([clock.sleep_until(k / rate) for k in range(1, int(seconds * rate))])
+    return {"p50": float(np.percentile(late, 50)), "p99": float(np.percentile(late, 99)), "max": float(late.max())}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rate", type=float, default=200.0, help="output (servo) rate [Hz]")
@@ -53,6 +61,7 @@ def main() -> int:
                                            tuple(rig.robot.action_names), cameras, 480, 640, "jitter"))
     late, send_times, measured, episode = [], [], 0.0, 0
     load_before = os.getloadavg()
+    bare = baseline(args.rate)
     try:
         while measured < args.seconds:
             length = min(12.0, args.seconds - measured)
@@ -80,11 +89,13 @@ def main() -> int:
         "period_jitter_ms": {"p50": float(np.percentile(period_err_ms, 50)),
                              "p99": float(np.percentile(period_err_ms, 99)), "max": float(period_err_ms.max())},
         "ticks_over_1ms": int((lateness_ms > 1.0).sum()),
+        "bare_loop_lateness_ms": bare,
     }
     lat, per = report["lateness_ms"], report["period_jitter_ms"]
     print(f"{report['ticks']} ticks at {args.rate:g} Hz{' + camera' if args.camera else ''}: lateness p50 "
           f"{lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.2f} ms; period jitter p99 "
-          f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late")
+          f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late (bare sleep loop on this machine: "
+          f"p99 {bare['p99']:.3f} ms, max {bare['max']:.2f} ms; load {load_before[0]:.2f})")
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
     return 0

@@ -40,7 +40,7 @@ def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
     started = time.perf_counter()
     try:
         for seed in tqdm(range(seeds), desc=f"{robot} success", unit="ep"):
-            r = run_episode_sim(rig, EpisodeSpec(seed, seed, 14.0))
+            r = run_episode_sim(rig, EpisodeSpec(seed, seed, 16.0))
             results.append({"seed": seed, "success": r.success, "max_reward": r.max_reward, "reason": r.reason,
                              "rejected_plans": r.follower_stats.get("rejected_plans"), "wall_s": r.wall_s})
     finally:
@@ -61,11 +61,11 @@ def throughput(episodes: int, method: str, vcodec: str, output_rate: float) -> d
     try:
         recorder = DatasetRecorder(DatasetSpec("local/bench", tmp / "ds", 50, "aloha", tuple(rig.robot.action_names),
                                                ("top",), 480, 640, "bench", vcodec=vcodec))
-        session = RecordingSession(rig, SessionSettings(num_episodes=episodes, episode_time_s=12.0, progress=False),
+        session = RecordingSession(rig, SessionSettings(num_episodes=episodes, episode_time_s=14.0, progress=False),
                                    recorder)
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         summary = session.run()
-        wall = time.perf_counter() - started
+        wall, cpu = time.perf_counter() - started, time.process_time() - cpu_started
         recorder.close()
         sim = sum(r.sim_s for r in summary.results)
         frames = sum(r.frames for r in summary.results)
@@ -74,7 +74,8 @@ def throughput(episodes: int, method: str, vcodec: str, output_rate: float) -> d
         rig.close()
         shutil.rmtree(tmp, ignore_errors=True)
     return {"episodes": episodes, "camera": "top 640x480", "fps": 50, "vcodec": vcodec, "method": method,
-            "sim_s": sim, "wall_s": wall, "frames": frames, "realtime_factor": sim / wall,
+            "sim_s": sim, "wall_s": wall, "cpu_s": cpu, "cpu_s_per_sim_s": cpu / sim, "frames": frames,
+            "realtime_factor": sim / wall,
             "loop_realtime_factor": [r.realtime_factor for r in summary.results], "dataset_mb": size_mb,
             "successes": summary.successes}
 
@@ -102,7 +103,8 @@ def main() -> int:
     if not args.skip_throughput:
         t = report["throughput"] = throughput(args.throughput_episodes, args.method, args.vcodec, args.output_rate)
         print(f"throughput: {t['sim_s']:.1f} sim s in {t['wall_s']:.1f} wall s = {t['realtime_factor']:.2f}x real time "
-              f"(one 640x480 camera at 50 fps, {t['vcodec']}, {t['frames']} frames, {t['dataset_mb']:.1f} MB)")
+              f"(one 640x480 camera at 50 fps, {t['vcodec']}, {t['frames']} frames, {t['dataset_mb']:.1f} MB); "
+              f"{t['cpu_s_per_sim_s']:.2f} CPU s per sim s")
     report["machine"]["load_avg_end"] = os.getloadavg()
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=str))

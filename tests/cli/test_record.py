@@ -99,3 +99,14 @@ def test_sigterm_discards_the_episode_and_finalizes(tmp_path) -> None:
     assert code == 130
     ds = _load(root)  # no repair needed after SIGTERM
     assert ds.num_episodes >= 1 and len(ds) == 10 * ds.num_episodes
+
+
+def test_franka_recording(tmp_path) -> None:
+    root = tmp_path / "franka"
+    code = main(["--robot", "franka", "--dataset.root", str(root), "--dataset.num_episodes", "1",
+                 "--dataset.episode_time_s", "1.5", *SMALL])
+    assert code == 0
+    ds = _load(root)
+    assert ds.num_episodes == 1 and len(ds) == 45 and ds.fps == 30  # Franka default: 30 fps
+    assert sorted(ds.meta.video_keys) == ["observation.images.front", "observation.images.wrist"]
+    assert ds.features["action"]["names"][-1] == "gripper" and ds[0]["action"].shape == (8,)

@@ -52,7 +52,7 @@ def test_stream_is_deterministic_per_seed_and_at_the_input_rate() -> None:
     assert not np.allclose(a[40].poses, c[40].poses)
     gaps = np.diff([s.t for s in a])
     assert np.median(gaps) == pytest.approx(0.04, abs=1e-3) and gaps.min() > 0.03 and gaps.max() < 0.05
-    assert 6.0 < a[-1].t < 12.0  # the script takes ~8.5 s, +-15 % pace
+    assert 8.0 < a[-1].t < 13.0  # the script takes ~10.8 s, +-15 % pace per phase
 
 
 def test_targets_are_valid_poses_starting_at_the_robot() -> None:

@@ -83,7 +83,7 @@ def parse_config(argv: list[str]):
 def record(cfg) -> int:
     """Run a recording session for a parsed :class:`RecordConfig`; returns the exit code."""
     from uttg_collect.cli.record_config import RecordConfigError, resolve
-    from uttg_collect.dataset.errors import DatasetError
+    from uttg_collect.dataset.errors import DatasetError, DatasetWriteError
     from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
     from uttg_collect.envs.errors import EnvError
     from uttg_collect.kinematics.errors import KinematicsError
@@ -131,6 +131,8 @@ def record(cfg) -> int:
         return 2
     except DatasetError as err:
         logger.error("%s", err)
+        if isinstance(err, DatasetWriteError) and recorder is not None:
+            _try_repair(recorder.root)
         return 1
     finally:
         if listener is not None:
@@ -146,6 +148,16 @@ def record(cfg) -> int:
     if cfg.dataset.push_to_hub and summary.saved:
         _push(res.repo_id, res.root, cfg.dataset.private)
     return 130 if summary.stop_reason == "interrupted" else 0
+
+
+def _try_repair(root: Path) -> None:
+    """After a write error: leave the saved episodes loadable right away (best effort on a failing disk)."""
+    from uttg_collect.dataset.recovery import repair
+
+    try:
+        logger.info(repair(root).summary())
+    except Exception as err:  # noqa: BLE001 - the user is told to run --resume true anyway
+        logger.warning("could not tidy %s now (%s); `uttg-record --resume true` will", root, err)
 
 
 def _jsonable_config(cfg) -> dict:

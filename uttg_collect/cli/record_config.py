@@ -18,7 +18,7 @@ MODES = {"smooth": "uttg-smooth", "fast": "uttg-fast", "precise": "uttg-precise+
 PREDICTOR_PARAMS = {"q", "sigma_mrad", "model", "blend"}
 
 ROBOT_DEFAULTS: dict[str, dict] = {
-    "aloha": {"fps": 50, "cameras": ["top"], "width": 640, "height": 480, "episode_time_s": 12.0,
+    "aloha": {"fps": 50, "cameras": ["top"], "width": 640, "height": 480, "episode_time_s": 14.0,
               "task": "Pick up the cube with the right arm and transfer it to the left arm."},
     "franka": {"fps": 30, "cameras": ["front", "wrist"], "width": 320, "height": 240, "episode_time_s": 10.0,
                "task": "Pick up the red cube and lift it."},
@@ -129,7 +129,8 @@ def resolve(cfg: RecordConfig, live_source: bool) -> Resolved:
     defaults = ROBOT_DEFAULTS.get(cfg.robot, ROBOT_DEFAULTS["aloha"])
     env = cfg.env or DEFAULT_ENVS.get(cfg.robot)
     if env is None:
-        raise RecordConfigError(f"--robot {cfg.robot!r} has no default sim; pass --env (one of {sorted(DEFAULT_ENVS.values())})")
+        known = sorted(DEFAULT_ENVS.values())
+        raise RecordConfigError(f"--robot {cfg.robot!r} has no default sim; pass --env (one of {known})")
     method = cfg.method or method_for(cfg.mode, cfg.predict)
     clock = cfg.clock
     if clock == "auto":

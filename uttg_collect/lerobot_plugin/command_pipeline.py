@@ -95,6 +95,11 @@ class CommandPipeline:
         self._stall_logged = self._finish_logged = False
         self.episodes += 1
 
+    @property
+    def started(self) -> bool:
+        """An episode is running (the input stage is reset): inputs may be converted."""
+        return self._started
+
     def stop(self) -> None:
         if self._started:
             self._started = False

@@ -17,14 +17,16 @@ from dataclasses import dataclass, field
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
-from uttg_collect.sources.configs import ScriptedSourceConfig, SourceConfig
+from uttg_collect.lerobot_plugin.inner_choices import TeleopSourceChoice
+from uttg_collect.sources.configs import ScriptedSourceConfig
 
 
 @TeleoperatorConfig.register_subclass("uttg")
 @dataclass(kw_only=True)
 class UttgConfig(TeleoperatorConfig):
-    #: the operator input: leader | scripted | replay | pose_stream (fields as uttg-record's --source.*)
-    source: SourceConfig = field(default_factory=ScriptedSourceConfig)
+    #: the operator input: leader | scripted | replay | pose_stream (fields as uttg-record's --source.*);
+    #: a ``SourceConfig`` (the annotation is the choice view that keeps draccus from nesting uttg in uttg)
+    source: TeleopSourceChoice = field(default_factory=ScriptedSourceConfig)  # type: ignore[assignment]
     #: smooth | fast | precise | rapid (uttg-smooth, uttg-fast, uttg-precise+kf, uttg-rapid+kf)
     mode: str = "smooth"
     #: Kalman predictor on (the +kf variants) or off

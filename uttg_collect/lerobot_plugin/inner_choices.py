@@ -28,8 +28,12 @@ def _is_uttg(config_class: type) -> bool:
     return isinstance(config_class, type) and issubclass(config_class, UttgConfig)
 
 
+@dataclass
 class InnerTeleoperatorChoice:
-    """Draccus choice type (structural ``ChoiceType``): LeRobot's teleoperators minus ``uttg``."""
+    """Draccus choice type (structural ``ChoiceType``): LeRobot's teleoperators minus ``uttg``.
+
+    A (field-less) dataclass because draccus only expands ``X | None`` fields whose ``X`` is one.
+    """
 
     @classmethod
     def get_known_choices(cls) -> dict[str, Any]:
@@ -64,6 +68,7 @@ class InnerLeaderSourceConfig(LeaderSourceConfig):
         return SourceConfig.get_choice_name(subcls)
 
 
+@dataclass
 class TeleopSourceChoice:
     """Draccus choice type (structural ``ChoiceType``) of ``--teleop.source``."""
 

@@ -76,6 +76,9 @@ class WallClockDriver:
     def _input_loop(self) -> None:
         p = self.pipeline
         while not self._stop.is_set():
+            if not p.started:  # the sim robot has not published its first scene yet
+                self._stop.wait(0.005)
+                continue
             with self._lock:
                 generation = self._generation
                 try:

@@ -53,7 +53,8 @@ class RigConfig:
         if self.env:
             return self.env
         if self.robot not in DEFAULT_ENVS:
-            raise RigError(f"robot {self.robot!r} has no default env; pass --env one of {sorted(DEFAULT_ENVS.values())}")
+            known = sorted(DEFAULT_ENVS.values())
+            raise RigError(f"robot {self.robot!r} has no default env; pass --env (one of {known})")
         return DEFAULT_ENVS[self.robot]
 
 

@@ -123,6 +123,9 @@ class RecordingSession:
 
             try:
                 result = self._run_one(spec, sink, progress)
+                bar.total = max(result.frames, 1)
+                bar.n = result.frames
+                bar.refresh()
             finally:
                 bar.close()
             summary.results.append(result)

@@ -13,7 +13,8 @@ def trajectory_deviation(
     """``replayed`` vs ``recorded`` ``(F, A)``: per joint ``rms``/``max`` (rad for arm joints, normalized units
     for grippers) plus ``rms_arm``/``max_arm`` over the arm joints, on the first ``min(F1, F2)`` frames."""
     n = min(len(replayed), len(recorded))
-    out: dict = {"frames_compared": int(n), "frames_replayed": int(len(replayed)), "frames_recorded": int(len(recorded))}
+    out: dict = {"frames_compared": int(n), "frames_replayed": int(len(replayed)),
+                 "frames_recorded": int(len(recorded))}
     if n == 0:
         return out
     diff = np.abs(np.asarray(replayed[:n], float) - np.asarray(recorded[:n], float))

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import uttg_collect.envs  # noqa: F401  (selects the headless GL backend before MuJoCo is imported)
 from uttg_collect.pipeline.frame_pipe import FramePipe, FrameSnapshot
 from uttg_collect.pipeline.frames import FrameSchedule, FrameSink
 
@@ -34,7 +35,9 @@ class PlaybackOutcome:
     sim_s: float
 
 
-def action_commands(actions: np.ndarray, fps: float, rate_out: float, n_ticks: int, interpolate: bool = True) -> np.ndarray:
+def action_commands(
+    actions: np.ndarray, fps: float, rate_out: float, n_ticks: int, interpolate: bool = True
+) -> np.ndarray:
     """Output-rate commands ``(n_ticks, A)`` from per-frame actions ``(F, A)`` (see module docstring)."""
     actions = np.asarray(actions, dtype=float)
     frame_t = np.arange(len(actions)) / fps

@@ -30,7 +30,9 @@ class InputRows:
         return len(self.stamps)
 
     def take(self, index: np.ndarray) -> InputRows:
-        pick = (lambda a: None if a is None else a[index])
+        def pick(a: np.ndarray | None) -> np.ndarray | None:
+            return None if a is None else a[index]
+
         return replace(self, stamps=self.stamps[index], arrivals=self.arrivals[index], q=pick(self.q),
                        poses=pick(self.poses), gripper=pick(self.gripper))
 
@@ -40,10 +42,11 @@ def recorded_rows(record: EpisodeRecord) -> InputRows:
     record.require_input()
     a = record.arrays
     kind = record.input_kind or "joints"
+    poses = kind == "poses"
     rows = InputRows(kind, np.asarray(a["input_stamp"], float), np.asarray(a["input_arrival"], float),
-                     q=np.asarray(a["input_q"], float) if kind == "joints" else None,
-                     poses=np.asarray(a["input_pose"], float) if kind == "poses" else None,
-                     gripper=np.asarray(a["input_gripper"], float) if kind == "poses" and "input_gripper" in a else None)
+                     q=None if poses else np.asarray(a["input_q"], float),
+                     poses=np.asarray(a["input_pose"], float) if poses else None,
+                     gripper=np.asarray(a["input_gripper"], float) if poses and "input_gripper" in a else None)
     return rows.take(np.argsort(rows.stamps, kind="stable"))
 
 

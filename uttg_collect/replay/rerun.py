@@ -46,6 +46,7 @@ def _source_finished(record: EpisodeRecord) -> bool:
 
 def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSettings, sink: FrameSink) -> RerunResult:
     """Run ``record``'s input through ``settings.method`` (see module docstring); frames go to ``sink``."""
+    import uttg_collect.envs  # noqa: F401  (headless GL backend before MuJoCo is imported)
     from uttg_collect.pipeline.clocks import SimClock
     from uttg_collect.pipeline.episode import EpisodeSpec
     from uttg_collect.pipeline.episode_metrics import command_metrics

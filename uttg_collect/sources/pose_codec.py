@@ -91,8 +91,9 @@ def _quat_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
 
 
 def _numbers(value: object, n: int, what: str) -> list[float]:
-    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value) if isinstance(value, list) else False
-    if not isinstance(value, list) or len(value) != n or not numeric:
+    if not isinstance(value, list) or len(value) != n:
+        raise DatagramError("malformed", f"{what} must be a list of {n} numbers")
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
         raise DatagramError("malformed", f"{what} must be a list of {n} numbers")
     out = [float(v) for v in value]
     if not all(math.isfinite(v) for v in out):

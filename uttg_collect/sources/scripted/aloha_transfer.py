@@ -57,6 +57,10 @@ def _pick_rotation(cube: np.ndarray) -> np.ndarray:
     return rot_z(float(np.arctan2(d[1], d[0]) - np.pi)) @ RIGHT_PICK
 
 
+def _hold(scene: SceneView, frame: Keyframe) -> Keyframe:
+    return frame
+
+
 def _cube(scene: SceneView) -> np.ndarray:
     return np.asarray(scene.object_state(), dtype=float)[:3].copy()
 
@@ -71,18 +75,25 @@ class AlohaTransferScript(Script):
     num_grippers = 2
 
     def phases(self) -> list[Phase]:
+        # Like a person: pause where precision matters (before going in, after closing) so the arm, which
+        # follows the stream with some lag, has arrived before the next move starts.
         return [
             Phase("right: open, above the cube", 1.3, self._right_pregrasp),
-            Phase("right: down to the cube", 0.8, self._right_grasp),
+            Phase("right: steady", 0.3, _hold),
+            Phase("right: down to the cube", 0.9, self._right_grasp),
+            Phase("right: steady", 0.2, _hold),
             Phase("right: close", 0.5, lambda s, f: f.with_gripper(RIGHT, CLOSED)),
+            Phase("right: let the grip settle", 0.4, _hold),
             Phase("right: bring the cube to mid-air", 1.5, self._right_meet),
-            Phase("settle", 0.3, lambda s, f: f),
+            Phase("settle", 0.4, _hold),
             Phase("left: open, in front of the cube", 1.2, self._left_pregrasp),
+            Phase("left: steady", 0.2, _hold),
             Phase("left: onto the cube", 0.7, self._left_grasp),
             Phase("left: close", 0.5, lambda s, f: f.with_gripper(LEFT, CLOSED)),
+            Phase("left: let the grip settle", 0.3, _hold),
             Phase("right: open", 0.4, lambda s, f: f.with_gripper(RIGHT, OPEN)),
             Phase("right: back off", 0.7, self._right_retreat),
-            Phase("left: hold", 0.6, lambda s, f: f),
+            Phase("left: hold", 0.6, _hold),
         ]
 
     # ---- right arm ---------------------------------------------------------------------------------

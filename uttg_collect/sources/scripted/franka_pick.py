@@ -34,12 +34,15 @@ class FrankaPickScript(Script):
     num_grippers = 1
 
     def phases(self) -> list[Phase]:
+        hold = lambda s, f: f  # noqa: E731
         return [
             Phase("open, above the cube", 1.5, self._pregrasp),
+            Phase("steady", 0.3, hold),
             Phase("down to the cube", 1.0, self._grasp),
             Phase("close", 0.6, lambda s, f: f.with_gripper(0, CLOSED)),
+            Phase("let the grip settle", 0.4, hold),
             Phase("lift", 1.2, self._lift),
-            Phase("hold", 1.5, lambda s, f: f),
+            Phase("hold", 1.5, hold),
         ]
 
     @staticmethod

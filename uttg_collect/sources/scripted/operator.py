@@ -72,7 +72,8 @@ class ScriptedSource(Source):
     def open(self, context: SourceContext) -> None:
         super().open(context)
         self.script = find_script(context.env_name)
-        if (context.num_end_effectors, context.num_grippers) != (self.script.num_end_effectors, self.script.num_grippers):
+        wanted = (self.script.num_end_effectors, self.script.num_grippers)
+        if (context.num_end_effectors, context.num_grippers) != wanted:
             raise SourceConfigError(
                 f"script {type(self.script).__name__} drives {self.script.num_end_effectors} end effector(s) and "
                 f"{self.script.num_grippers} gripper(s); the robot has {context.num_end_effectors} and "

@@ -1,0 +1,124 @@
+"""The ``uttg`` teleoperator around a (fake) LeRobot leader arm, on the wall clock, robot not a uttg sim."""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import draccus
+import numpy as np
+import pytest
+from lerobot.teleoperators.config import TeleoperatorConfig
+
+from tests.lerobot_plugin.config_plugin_test_leader import PluginTestLeaderConfig
+from uttg_collect.lerobot_plugin import Uttg, UttgConfig
+from uttg_collect.lerobot_plugin.errors import KeyMismatchError
+from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
+
+SO101_KEYS = ["shoulder_pan.pos", "shoulder_lift.pos", "elbow_flex.pos", "wrist_flex.pos", "wrist_roll.pos",
+              "gripper.pos"]
+
+
+def _teleop(tmp_path, registry, rest: dict[str, float], **leader) -> Uttg:
+    inner = PluginTestLeaderConfig(rest=rest, calibration_dir=tmp_path / "leader", **leader)
+    config = UttgConfig(source=InnerLeaderSourceConfig(teleop=inner, rate_hz=50.0), robot_model="aloha",
+                        calibration_dir=tmp_path / "uttg", watchdog_s=0.3)
+    return Uttg(config, registry=registry)
+
+
+def _aloha_rest(model) -> dict[str, float]:
+    return {f"{name}.pos": float(value) for name, value in zip(model.action_names, model.home_action, strict=True)}
+
+
+def _sample(teleop: Uttg, seconds: float, period: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+    stamps, values = [], []
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        action = teleop.get_action()
+        stamps.append(time.perf_counter())
+        values.append([action[k] for k in action])
+        time.sleep(period)
+    return np.asarray(stamps), np.asarray(values)
+
+
+def test_commands_follow_the_inner_teleoperator_keyed_like_the_robot(tmp_path, registry, aloha_model):
+    rest = _aloha_rest(aloha_model)
+    teleop = _teleop(tmp_path, registry, rest, amplitude=0.05)
+    expected_keys = [f"{name}.pos" for name in aloha_model.action_names]
+    assert list(teleop.action_features) == expected_keys
+    assert all(t is float for t in teleop.action_features.values())
+    teleop.connect()
+    try:
+        assert list(teleop.get_action()) == expected_keys
+        _, values = _sample(teleop, 1.2)
+        leader = teleop._session.source.teleop
+        t_leader = time.perf_counter() - leader._t0
+        now = np.array([teleop.get_action()[k] for k in expected_keys])
+    finally:
+        teleop.disconnect()
+    assert not teleop.is_connected
+    target = np.array(list(rest.values())) + 0.05 * math.sin(2 * math.pi * t_leader)
+    assert np.all(np.isfinite(values))
+    assert np.max(np.abs(now - target)) < 0.04  # tracks the leader with a few tens of ms of lag
+    assert np.ptp(values[:, 0]) > 0.05  # it moved
+    velocity = np.abs(np.diff(values, axis=0)) / 0.01
+    assert velocity.max() < 3.0  # smooth: no jumps between consecutive calls
+
+
+def test_inner_teleoperator_with_other_joints_is_refused_at_connect(tmp_path, registry):
+    teleop = _teleop(tmp_path, registry, {key: 0.0 for key in SO101_KEYS})
+    with pytest.raises(KeyMismatchError) as err:
+        teleop.connect()
+    message = str(err.value)
+    assert "shoulder_pan.pos" in message and "left_waist.pos" in message and "joint_map" in message
+    assert not teleop.is_connected
+
+
+def test_dying_source_decelerates_to_rest_and_says_why(tmp_path, registry, aloha_model, caplog):
+    rest = _aloha_rest(aloha_model)
+    teleop = _teleop(tmp_path, registry, rest, velocity=0.3, fail_after_s=0.6)
+    caplog.set_level(logging.INFO)
+    teleop.connect()
+    try:
+        stamps, values = _sample(teleop, 2.2)
+        held = teleop.get_action()
+    finally:
+        teleop.disconnect()
+    assert "input lost" in caplog.text and "stopped answering" in caplog.text and "USB cable pulled" in caplog.text
+    t = stamps - stamps[0]
+    speed = np.abs(np.diff(values[:, 0])) / np.diff(t)
+    assert speed[(t[1:] > 0.3) & (t[1:] < 0.55)].mean() > 0.15  # moving with the leader before it died
+    tail = values[t > 1.7]
+    assert np.ptp(tail, axis=0).max() < 1e-9  # at rest and holding
+    assert np.array([held[k] for k in held]) == pytest.approx(tail[-1], abs=1e-9)
+    assert speed.max() < 1.0  # decelerated, no jump to a stop
+
+
+@dataclass
+class _Cli:
+    teleop: TeleoperatorConfig
+
+
+def test_cli_nests_a_lerobot_teleoperator_inside_uttg():
+    cfg = draccus.parse(_Cli, args=["--teleop.type=uttg", "--teleop.source.type=leader",
+                                    "--teleop.source.teleop.type=uttg_plugin_test_leader",
+                                    "--teleop.source.teleop.velocity=0.5", "--teleop.mode=precise",
+                                    "--teleop.rate_out=500"])
+    assert isinstance(cfg.teleop, UttgConfig)
+    assert cfg.teleop.source.type == "leader" and cfg.teleop.mode == "precise" and cfg.teleop.rate_out == 500
+    assert isinstance(cfg.teleop.source.teleop, PluginTestLeaderConfig) and cfg.teleop.source.teleop.velocity == 0.5
+
+
+@pytest.mark.parametrize("args", [["--teleop.source.type=bogus"],
+                                  ["--teleop.source.type=leader", "--teleop.source.teleop.type=uttg"]])
+def test_cli_unknown_inner_source_lists_the_valid_ones(args, capsys):
+    with pytest.raises(SystemExit):
+        draccus.parse(_Cli, args=["--teleop.type=uttg", *args])
+    err = capsys.readouterr().err
+    assert "invalid choice" in err
+    if "bogus" in args[0]:
+        assert all(name in err for name in ("scripted", "replay", "pose_stream", "leader"))
+    else:
+        assert "uttg_plugin_test_leader" in err and "'uttg'," not in err

@@ -1,0 +1,113 @@
+"""The ``uttg`` teleoperator linked to a uttg sim robot: simulated clock, registry link, resets, failures."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+import pytest
+from lerobot.utils.utils import log_say
+
+from tests.lerobot_plugin.config_plugin_test_leader import PluginTestLeaderConfig
+from uttg_collect.lerobot_plugin import Uttg, UttgConfig, UttgSimAloha, UttgSimAlohaConfig
+from uttg_collect.lerobot_plugin.errors import SimRobotNotFoundError
+from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
+from uttg_collect.lerobot_plugin.registry import SimRobotRegistry
+from uttg_collect.sources.configs import ScriptedSourceConfig
+
+
+def _loop(robot, teleop, frames: int) -> np.ndarray:
+    """LeRobot's record/teleoperate loop body: observe, ask the teleoperator, send."""
+    actions = []
+    for _ in range(frames):
+        robot.get_observation()
+        action = teleop.get_action()
+        assert list(action) == list(robot.action_features)
+        robot.send_action(action)
+        actions.append(list(action.values()))
+    return np.array(actions)
+
+
+def _scripted_session(tmp_path, frames: int) -> np.ndarray:
+    registry = SimRobotRegistry()
+    robot = UttgSimAloha(UttgSimAlohaConfig(cameras={}, calibration_dir=tmp_path), registry=registry)
+    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path), registry=registry)
+    assert list(teleop.action_features) == list(robot.action_features)
+    teleop.connect()  # LeRobot connects the teleoperator first
+    robot.connect()
+    try:
+        return _loop(robot, teleop, frames)
+    finally:
+        teleop.disconnect()
+        robot.disconnect()
+
+
+def test_scripted_operator_on_the_sim_clock_is_reproducible(tmp_path):
+    first = _scripted_session(tmp_path, 45)
+    second = _scripted_session(tmp_path, 45)
+    np.testing.assert_allclose(first, second, atol=1e-9)  # independent of the machine's speed (BLAS rounding)
+    assert np.ptp(first[:, 7:13], axis=0).max() > 0.1  # the right arm reaches for the cube
+    assert np.abs(np.diff(first, axis=0)).max() < 0.2  # smooth at 30 fps
+
+
+def test_scripted_source_without_a_sim_robot_is_refused(tmp_path, registry):
+    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), sim_robot_id="arm1", calibration_dir=tmp_path),
+                  registry=registry)
+    with pytest.raises(SimRobotNotFoundError, match="arm1") as err:
+        teleop.connect()
+    assert "uttg_sim_aloha" in str(err.value)
+
+
+def test_a_new_scene_starts_a_new_source_episode(aloha_robot, registry, tmp_path, caplog):
+    caplog.set_level(logging.INFO)
+    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path), registry=registry)
+    teleop.connect()
+    try:
+        moved = _loop(aloha_robot, teleop, 30)[-1]
+        log_say("Recording episode 1", play_sounds=False)
+        first = _loop(aloha_robot, teleop, 1)[0]
+        assert teleop._session.pipeline.episodes == 2
+        assert aloha_robot.snapshot().scene["seed"] == 1
+        home = aloha_robot.home_action
+        assert np.abs(first - home).max() < np.abs(moved - home).max()  # restarted from the home posture
+    finally:
+        teleop.disconnect()
+
+
+def test_source_crash_on_the_sim_clock_decelerates_to_rest(aloha_robot, registry, tmp_path, caplog):
+    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path), registry=registry)
+    teleop.connect()
+    try:
+        _loop(aloha_robot, teleop, 24)
+        source = teleop._session.source
+
+        def broken(now):
+            raise OSError("tracker lost")
+
+        source.poll = broken
+        after = _loop(aloha_robot, teleop, 45)
+    finally:
+        teleop.disconnect()
+    assert "tracker lost" in caplog.text and "decelerates to rest" in caplog.text
+    assert np.abs(np.diff(after[-10:], axis=0)).max() < 1e-9  # at rest, holding
+    assert np.abs(np.diff(after, axis=0)).max() < 0.2  # no jump
+
+
+def test_leader_on_the_wall_clock_drives_a_linked_sim_robot(aloha_robot, registry, tmp_path, aloha_model):
+    rest = {f"{n}.pos": float(v) for n, v in zip(aloha_model.action_names, aloha_robot.home_action, strict=True)}
+    inner = PluginTestLeaderConfig(rest=rest, velocity=0.2, calibration_dir=tmp_path)
+    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=inner), calibration_dir=tmp_path),
+                  registry=registry)
+    teleop.connect()
+    try:
+        assert teleop._session.driver.kind == "wall"
+        start = time.perf_counter()
+        actions = []
+        while time.perf_counter() - start < 0.8:
+            actions.append(_loop(aloha_robot, teleop, 1)[0])
+            time.sleep(0.02)
+    finally:
+        teleop.disconnect()
+    actions = np.array(actions)
+    assert actions[-1, 0] - actions[0, 0] > 0.05  # follows the leader's ramp (bare robot keys, .pos leader keys)
