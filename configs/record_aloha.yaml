@@ -21,10 +21,11 @@ watchdog_s: 0.5
 dataset:
   repo_id: local/uttg_aloha_transfer_cube
   num_episodes: 10
-  episode_time_s: 14.0
+  episode_time_s: 20.0     # cap: scripted/replay episodes end when the operator is done
   fps: 50                 # dataset frame rate, independent of input/output rates
   video: true
-  vcodec: libsvtav1
+  vcodec: h264            # or libsvtav1 (LeRobot's default) with vpreset: null
+  vpreset: veryfast
   push_to_hub: false
 sim:
   cameras: [top]          # observation.images.top, like lerobot/aloha_sim_* datasets

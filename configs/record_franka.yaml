@@ -17,7 +17,7 @@ output_rate: 200.0
 dataset:
   repo_id: local/uttg_franka_pick_cube
   num_episodes: 10
-  episode_time_s: 10.0
+  episode_time_s: 15.0
   fps: 30
 sim:
   cameras: [front, wrist]

@@ -40,7 +40,7 @@ def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
     started = time.perf_counter()
     try:
         for seed in tqdm(range(seeds), desc=f"{robot} success", unit="ep"):
-            r = run_episode_sim(rig, EpisodeSpec(seed, seed, 16.0))
+            r = run_episode_sim(rig, EpisodeSpec(seed, seed, 25.0))
             results.append({"seed": seed, "success": r.success, "max_reward": r.max_reward, "reason": r.reason,
                              "rejected_plans": r.follower_stats.get("rejected_plans"), "wall_s": r.wall_s})
     finally:
@@ -51,7 +51,7 @@ def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
             "failures": [r for r in results if not r["success"]]}
 
 
-def throughput(episodes: int, method: str, vcodec: str, output_rate: float) -> dict:
+def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, output_rate: float) -> dict:
     from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
     from uttg_collect.pipeline.session import RecordingSession, SessionSettings
 
@@ -60,7 +60,7 @@ def throughput(episodes: int, method: str, vcodec: str, output_rate: float) -> d
                         width=640, height=480), ScriptedSource(25.0))
     try:
         recorder = DatasetRecorder(DatasetSpec("local/bench", tmp / "ds", 50, "aloha", tuple(rig.robot.action_names),
-                                               ("top",), 480, 640, "bench", vcodec=vcodec))
+                                               ("top",), 480, 640, "bench", vcodec=vcodec, vpreset=vpreset))
         session = RecordingSession(rig, SessionSettings(num_episodes=episodes, episode_time_s=14.0, progress=False),
                                    recorder)
         started, cpu_started = time.perf_counter(), time.process_time()
@@ -73,7 +73,8 @@ def throughput(episodes: int, method: str, vcodec: str, output_rate: float) -> d
     finally:
         rig.close()
         shutil.rmtree(tmp, ignore_errors=True)
-    return {"episodes": episodes, "camera": "top 640x480", "fps": 50, "vcodec": vcodec, "method": method,
+    return {"episodes": episodes, "camera": "top 640x480", "fps": 50, "vcodec": vcodec, "vpreset": vpreset,
+            "method": method,
             "sim_s": sim, "wall_s": wall, "cpu_s": cpu, "cpu_s_per_sim_s": cpu / sim, "frames": frames,
             "realtime_factor": sim / wall,
             "loop_realtime_factor": [r.realtime_factor for r in summary.results], "dataset_mb": size_mb,
@@ -87,7 +88,8 @@ def main() -> int:
     parser.add_argument("--method", default="uttg-smooth")
     parser.add_argument("--output-rate", type=float, default=200.0)
     parser.add_argument("--throughput-episodes", type=int, default=2)
-    parser.add_argument("--vcodec", default="libsvtav1")
+    parser.add_argument("--vcodec", default="h264")
+    parser.add_argument("--vpreset", default="veryfast", help="'none' for the codec's default")
     parser.add_argument("--skip-success", action="store_true")
     parser.add_argument("--skip-throughput", action="store_true")
     parser.add_argument("--json", type=Path, default=None)
@@ -101,7 +103,9 @@ def main() -> int:
             print(f"{s['robot']:7s} {s['env']:22s} {s['method']}: {s['successes']}/{s['seeds']} "
                   f"({100 * s['success_rate']:.0f} %) in {s['wall_s']:.0f} s")
     if not args.skip_throughput:
-        t = report["throughput"] = throughput(args.throughput_episodes, args.method, args.vcodec, args.output_rate)
+        preset = None if args.vpreset.lower() == "none" else args.vpreset
+        t = report["throughput"] = throughput(args.throughput_episodes, args.method, args.vcodec, preset,
+                                              args.output_rate)
         print(f"throughput: {t['sim_s']:.1f} sim s in {t['wall_s']:.1f} wall s = {t['realtime_factor']:.2f}x real time "
               f"(one 640x480 camera at 50 fps, {t['vcodec']}, {t['frames']} frames, {t['dataset_mb']:.1f} MB); "
               f"{t['cpu_s_per_sim_s']:.2f} CPU s per sim s")

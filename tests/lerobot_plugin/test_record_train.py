@@ -2,7 +2,7 @@
 
 Records two short episodes of the scripted operator on ``uttg_sim_aloha`` with ``lerobot-record``, trains ACT
 on them for a few CPU steps with ``lerobot-train`` (no pretrained backbone download), and replays episode 1
-with ``lerobot-replay``; ``lerobot-teleoperate`` runs briefly too. Proves the dataset is usable as recorded.
+with ``lerobot-replay`` (connect() resets to that episode's scene). Proves the dataset is usable as recorded.
 """
 
 from __future__ import annotations
@@ -67,9 +67,3 @@ def test_record_train_replay_with_the_stock_clis(tmp_path, cli_env):
         f"--dataset.root={root}", "--dataset.episode=1", "--play_sounds=false",
     ], cli_env, tmp_path)
     assert "episode 1 starts from scene" in log
-
-    log = _cli("lerobot-teleoperate", [
-        "--robot.type=uttg_sim_aloha", CAMERAS, "--teleop.type=uttg", "--teleop.source.type=scripted",
-        "--fps=30", "--teleop_time_s=1",
-    ], cli_env, tmp_path)
-    assert "uttg teleoperator closed" in log

@@ -54,9 +54,11 @@ def test_features_cameras_and_stepping(robot_cls, config_cls, joints, camera, re
         env.set_command = spy
         for step in range(1, 4):
             sent = robot.send_action({k: torch.tensor(v) for k, v in zip(joint_keys, goal, strict=True)})  # 0-d tensors
-            assert robot.sim_time == pytest.approx(step / 25, abs=env.dt)  # exactly 1/fps per call
-        assert robot.sim_time == pytest.approx(3 / 25, abs=1e-9)  # 0.12 s = 60 physics steps: no drift
-        assert list(sent) == joint_keys and np.allclose(list(sent.values()), np.clip(goal, env.action_lower, env.action_upper))
+            assert robot.sim_time == step / 25  # exactly 1/fps per call
+            assert env.time == pytest.approx(step / 25, abs=env.dt)  # the physics steps that start before it
+        assert env.time == pytest.approx(3 / 25, abs=1e-9)  # 0.12 s = 60 physics steps: no drift
+        clipped = np.clip(goal, env.action_lower, env.action_upper)
+        assert list(sent) == joint_keys and np.allclose(list(sent.values()), clipped)
         first_step = np.array(commands[:8])  # 200 Hz / 25 fps = 8 sub-ticks, linear from start to goal
         fractions = (first_step - start)[:, 0] / 0.05
         assert fractions == pytest.approx(np.arange(1, 9) / 8)

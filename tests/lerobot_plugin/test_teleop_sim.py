@@ -10,7 +10,14 @@ import pytest
 from lerobot.utils.utils import log_say
 
 from tests.lerobot_plugin.config_plugin_test_leader import PluginTestLeaderConfig
-from uttg_collect.lerobot_plugin import Uttg, UttgConfig, UttgSimAloha, UttgSimAlohaConfig
+from uttg_collect.lerobot_plugin import (
+    Uttg,
+    UttgConfig,
+    UttgSimAloha,
+    UttgSimAlohaConfig,
+    UttgSimFranka,
+    UttgSimFrankaConfig,
+)
 from uttg_collect.lerobot_plugin.errors import SimRobotNotFoundError
 from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
 from uttg_collect.lerobot_plugin.registry import SimRobotRegistry
@@ -29,9 +36,9 @@ def _loop(robot, teleop, frames: int) -> np.ndarray:
     return np.array(actions)
 
 
-def _scripted_session(tmp_path, frames: int) -> np.ndarray:
+def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=UttgSimAlohaConfig) -> np.ndarray:
     registry = SimRobotRegistry()
-    robot = UttgSimAloha(UttgSimAlohaConfig(cameras={}, calibration_dir=tmp_path), registry=registry)
+    robot = robot_cls(config_cls(cameras={}, calibration_dir=tmp_path), registry=registry)
     teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path), registry=registry)
     assert list(teleop.action_features) == list(robot.action_features)
     teleop.connect()  # LeRobot connects the teleoperator first
@@ -49,6 +56,11 @@ def test_scripted_operator_on_the_sim_clock_is_reproducible(tmp_path):
     np.testing.assert_allclose(first, second, atol=1e-9)  # independent of the machine's speed (BLAS rounding)
     assert np.ptp(first[:, 7:13], axis=0).max() > 0.1  # the right arm reaches for the cube
     assert np.abs(np.diff(first, axis=0)).max() < 0.2  # smooth at 30 fps
+
+
+def test_scripted_operator_drives_the_franka(tmp_path):
+    actions = _scripted_session(tmp_path, 30, UttgSimFranka, UttgSimFrankaConfig)
+    assert actions.shape == (30, 8) and np.ptp(actions[:, :7], axis=0).max() > 0.05
 
 
 def test_scripted_source_without_a_sim_robot_is_refused(tmp_path, registry):

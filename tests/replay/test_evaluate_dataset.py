@@ -7,6 +7,8 @@ import logging
 import shutil
 from pathlib import Path
 
+import pytest
+
 from tests.replay.conftest import JERKY
 from uttg_collect.cli.evaluate import main
 
@@ -23,8 +25,16 @@ def _episode(report: dict, index: int) -> dict:
     return next(e for e in report["episodes"] if e["episode"] == index)
 
 
-def test_report_flags_the_jerky_episode(recorded_dataset: Path, tmp_path: Path) -> None:
-    code, report = _evaluate(recorded_dataset, tmp_path / "rep")
+@pytest.fixture(scope="module")
+def evaluated(recorded_dataset: Path, tmp_path_factory) -> tuple[Path, int, dict]:
+    """The report of the intact dataset, shared by the tests that only read it."""
+    out = tmp_path_factory.mktemp("report")
+    code, report = _evaluate(recorded_dataset, out)
+    return out, code, report
+
+
+def test_report_flags_the_jerky_episode(evaluated: tuple[Path, int, dict]) -> None:
+    out, code, report = evaluated
     assert code == 0
     assert report["summary"]["episodes"] == 3 and report["summary"]["readable"] == 3
     jerky = report["flagged"][str(JERKY)]
@@ -41,8 +51,8 @@ def test_report_flags_the_jerky_episode(recorded_dataset: Path, tmp_path: Path) 
     assert ep2["action_jerk_rms"] > 10 * ep0["action_jerk_rms"]
     assert ep0["video_frames"] == {"observation.images.top": 100}
     for name in ("worst_episode.png", "histograms.png", "episodes_overview.png"):
-        assert (tmp_path / "rep" / name).read_bytes()[:8] == PNG_MAGIC
-    markdown = (tmp_path / "rep" / "report.md").read_text()
+        assert (out / name).read_bytes()[:8] == PNG_MAGIC
+    markdown = (out / "report.md").read_text()
     assert "## Flagged episodes" in markdown and "jerk RMS outlier" in markdown and "--drop-flagged" in markdown
 
 
@@ -59,7 +69,7 @@ def test_drop_flagged_writes_a_copy_lerobot_loads(recorded_dataset: Path, tmp_pa
     assert records == ["episode_000000.json", "episode_000001.json"]
     moved = json.loads((out_root / "meta" / "uttg" / "episodes" / "episode_000001.json").read_text())
     assert moved["episode_index"] == 1 and moved["filtered_from"]["episode_index"] == 1
-    code, again = _evaluate(out_root, tmp_path / "rep2", "--keep-failed")
+    code, again = _evaluate(out_root, tmp_path / "rep2", "--keep-failed", "--skip-video-check")
     assert code == 0 and again["flagged"] == {}  # too few episodes left for outliers, none damaged
 
 
@@ -83,14 +93,16 @@ def test_damaged_files_are_named_and_the_rest_is_evaluated(dataset_copy: Path, t
     assert (tmp_path / "rep" / "report.md").is_file()
 
 
-def test_drop_flagged_works_around_an_unreadable_data_file(dataset_copy: Path, tmp_path: Path) -> None:
+def test_drop_flagged_works_around_an_unreadable_data_file(dataset_copy: Path, tmp_path: Path, caplog) -> None:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     (dataset_copy / "data" / "chunk-000" / "file-001.parquet").write_bytes(b"not a parquet file")
     out_root = tmp_path / "filtered"
-    code, report = _evaluate(dataset_copy, tmp_path / "rep", "--keep-failed", "--skip-video-check",
-                             "--drop-flagged", str(out_root))
+    with caplog.at_level(logging.WARNING):
+        code, report = _evaluate(dataset_copy, tmp_path / "rep", "--keep-failed", "--skip-video-check",
+                                 "--drop-flagged", str(out_root))
     assert code == 1 and "1" in report["flagged"]
+    assert "copying from its metadata instead" in caplog.text  # LeRobot itself cannot open the damaged root
     copy = LeRobotDataset("local/filtered", root=out_root, video_backend="pyav")
     assert copy.num_episodes == 3 - len(report["flagged"])
 
@@ -111,3 +123,20 @@ def test_without_uttg_records_only_lerobot_columns_are_evaluated(dataset_copy: P
     ep2 = _episode(report, JERKY)
     assert ep2["action_jerk_rms"] > 0 and "success" not in ep2 and "latency_ms" not in ep2
     assert any("jerk RMS outlier" in r for r in report["flagged"][str(JERKY)])
+
+
+def test_command_stream_is_regenerated_from_the_raw_input_when_absent(evaluated: tuple[Path, int, dict],
+                                                                       dataset_copy: Path, tmp_path: Path) -> None:
+    import numpy as np
+
+    npz = dataset_copy / "meta" / "uttg" / "episodes" / "episode_000000.npz"
+    with np.load(npz) as data:
+        arrays = {k: data[k] for k in data.files if not k.startswith("command_")}
+    np.savez(npz.with_suffix(".tmp.npz"), **arrays)
+    npz.with_suffix(".tmp.npz").replace(npz)
+    original = evaluated[2]
+    _, report = _evaluate(dataset_copy, tmp_path / "rep1", "--skip-video-check")
+    before, after = _episode(original, 0), _episode(report, 0)
+    assert after["command_source"] == "regenerated"
+    assert after["command_jerk_rms"] == pytest.approx(before["command_jerk_rms"], rel=1e-3)
+    assert after["latency_ms"] == pytest.approx(before["latency_ms"], abs=1)

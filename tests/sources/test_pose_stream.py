@@ -172,3 +172,40 @@ def test_port_in_use_names_the_port(receiver) -> None:
     port = first.address[1]
     with pytest.raises(SourceStartError, match=f"127.0.0.1:{port}"):
         PoseStreamSource(port=port).open(_context())
+
+
+def test_config_secret_from_file_or_environment(tmp_path, monkeypatch) -> None:
+    from uttg_collect.pipeline.source_factory import build_source
+    from uttg_collect.sources.configs import PoseStreamSourceConfig
+
+    monkeypatch.delenv("UTTG_POSE_SECRET", raising=False)
+    with pytest.raises(SourceConfigError, match="UTTG_POSE_SECRET"):
+        build_source(PoseStreamSourceConfig(host="0.0.0.0"), "aloha")
+    secret = tmp_path / "secret"
+    secret.write_bytes(SECRET + b"\n")
+    assert build_source(PoseStreamSourceConfig(host="0.0.0.0", secret_file=str(secret)), "aloha").secret == SECRET
+    monkeypatch.setenv("UTTG_POSE_SECRET", SECRET.decode())
+    assert build_source(PoseStreamSourceConfig(host="0.0.0.0"), "aloha").secret == SECRET
+
+
+def test_sender_script_streams_a_joint_recording(receiver, tmp_path) -> None:
+    import importlib.util
+    from pathlib import Path
+
+    from uttg_collect.kinematics import load_robot
+
+    script = Path(__file__).resolve().parents[2] / "scripts" / "send_pose_stream.py"
+    spec = importlib.util.spec_from_file_location("send_pose_stream", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    home = load_robot("aloha").home_action
+    np.savez(tmp_path / "rec.npz", timestamp=np.arange(10) / 50.0, action=np.tile(home, (10, 1)))
+    secret = tmp_path / "secret"
+    secret.write_bytes(SECRET)
+    source = receiver(secret=SECRET)
+    host, port = source.address
+    assert module.main([str(tmp_path / "rec.npz"), "--host", host, "--port", str(port), "--secret-file",
+                        str(secret), "--speed", "5"]) == 0
+    samples = _collect(source, 10)
+    assert len(samples) == 10 and source.stats["accepted"] == 10
+    assert samples[0].gripper == pytest.approx(home[[6, 13]])

@@ -19,7 +19,7 @@ logger = logging.getLogger("uttg_collect.evaluate.dataset")
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     doc = __doc__ or ""
-    parser = subparsers.add_parser("dataset", help=doc.splitlines()[0].split(": ", 1)[-1],
+    parser = subparsers.add_parser("dataset", help=doc.splitlines()[0].split(": ", 1)[-1].rstrip("."),
                                    description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--root", required=True, type=Path, help="dataset root written by uttg-record")
     parser.add_argument("--out", required=True, type=Path, help="directory for report.md, report.json and PNGs")

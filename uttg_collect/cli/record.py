@@ -92,7 +92,7 @@ def record(cfg) -> int:
     from uttg_collect.pipeline.display import make_display
     from uttg_collect.pipeline.episode_end import EpisodeEvents
     from uttg_collect.pipeline.rig import Rig, RigConfig, RigError
-    from uttg_collect.pipeline.session import RecordingSession, SessionSettings
+    from uttg_collect.pipeline.session import RecordingSession, SessionSettings, make_clock
     from uttg_collect.pipeline.source_factory import build_source
     from uttg_collect.sources.base import SourceError
 
@@ -111,10 +111,13 @@ def record(cfg) -> int:
             labels={"mode": None if cfg.method else cfg.mode, "predict": None if cfg.method else cfg.predict,
                     "source": {"config": {"type": cfg.source.type, **_jsonable_config(cfg)["source"]}}},
         )
+        clock = make_clock(res.clock)
+        rig.open_source(clock.now)  # a device or port that fails is reported before any file is written
         recorder = DatasetRecorder(DatasetSpec(
             repo_id=res.repo_id, root=res.root, fps=res.fps, robot_type=cfg.robot,
             action_names=tuple(rig.robot.action_names), cameras=tuple(res.cameras), height=res.height,
-            width=res.width, task=res.task, video=cfg.dataset.video, vcodec=cfg.dataset.vcodec), resume=cfg.resume)
+            width=res.width, task=res.task, video=cfg.dataset.video, vcodec=cfg.dataset.vcodec,
+            vpreset=cfg.dataset.vpreset), resume=cfg.resume)
         recorder.record_session({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "resume": cfg.resume,
                                  "first_episode": recorder.next_index, "config": _jsonable_config(cfg),
                                  **rig.describe()})
@@ -124,7 +127,7 @@ def record(cfg) -> int:
                     cfg.output_rate, res.fps, res.root)
         with handle_signals(events):
             listener = start_keyboard(events)
-            session = RecordingSession(rig, settings, recorder, events, display)
+            session = RecordingSession(rig, settings, recorder, events, display, clock=clock)
             summary = session.run()
     except (RecordConfigError, SourceError, RigError, UnknownMethodError, KinematicsError, EnvError) as err:
         logger.error("%s", err)
@@ -144,7 +147,7 @@ def record(cfg) -> int:
     print(f"\nDataset: {res.root.resolve()}")
     print(f"  {len(summary.saved)} episode(s) saved ({recorder.next_index} in the dataset), "
           f"{summary.successes} successful" + (f"; stopped: {summary.stop_reason}" if summary.stop_reason else ""))
-    print(f"  load it with LeRobotDataset({res.repo_id!r}, root={str(res.root)!r}, video_backend='pyav')")
+    print(f"  load it with LeRobotDataset({res.repo_id!r}, root={str(res.root.resolve())!r}, video_backend='pyav')")
     if cfg.dataset.push_to_hub and summary.saved:
         _push(res.repo_id, res.root, cfg.dataset.private)
     return 130 if summary.stop_reason == "interrupted" else 0

@@ -18,9 +18,9 @@ MODES = {"smooth": "uttg-smooth", "fast": "uttg-fast", "precise": "uttg-precise+
 PREDICTOR_PARAMS = {"q", "sigma_mrad", "model", "blend"}
 
 ROBOT_DEFAULTS: dict[str, dict] = {
-    "aloha": {"fps": 50, "cameras": ["top"], "width": 640, "height": 480, "episode_time_s": 14.0,
+    "aloha": {"fps": 50, "cameras": ["top"], "width": 640, "height": 480, "episode_time_s": 20.0,
               "task": "Pick up the cube with the right arm and transfer it to the left arm."},
-    "franka": {"fps": 30, "cameras": ["front", "wrist"], "width": 320, "height": 240, "episode_time_s": 10.0,
+    "franka": {"fps": 30, "cameras": ["front", "wrist"], "width": 320, "height": 240, "episode_time_s": 15.0,
                "task": "Pick up the red cube and lift it."},
 }
 
@@ -43,8 +43,11 @@ class DatasetConfig:
     #: frames per second of the dataset, independent of input and output rates (ALOHA 50, Franka 30)
     fps: int | None = None
     video: bool = True
-    #: video codec (LeRobot's default libsvtav1; h264 is faster to encode)
-    vcodec: str = "libsvtav1"
+    #: video codec: h264 (default here: ~2.5x less CPU per frame than libsvtav1, and smaller files for these
+    #: renders at LeRobot's GOP of 2) or LeRobot's default libsvtav1
+    vcodec: str = "h264"
+    #: encoder speed preset; null = the codec's default (libsvtav1: LeRobot's 12)
+    vpreset: str | None = "veryfast"
     push_to_hub: bool = False
     private: bool = False
 

@@ -12,7 +12,6 @@ arguments or a dataset lacking what the mode needs, 1 for an unreadable episode 
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import sys
@@ -100,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     from uttg_collect.pipeline.rig import RigError
     from uttg_collect.replay.dataset import RecordedDataset
     from uttg_collect.replay.errors import EpisodeReadError, ReplayError
+    from uttg_collect.replay.jsonable import dumps
     from uttg_collect.replay.replay_episode import ReplayOptions, replay_episode
     from uttg_collect.sources.base import SourceError
 
@@ -119,12 +119,12 @@ def main(argv: list[str] | None = None) -> int:
         logger.error("%s", err)
         return 2
     if args.json:
-        text = json.dumps(report.to_dict(), indent=2, default=float)
+        text = dumps(report.to_dict())
         if args.json == "-":
             print(text)
-        else:
-            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.json).write_text(text, encoding="utf-8")
+            return 0
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(text, encoding="utf-8")
     _print_summary(report)
     return 0
 

@@ -30,10 +30,13 @@ os.environ.setdefault("SVT_LOG", "1")  # SVT-AV1 prints a banner per episode oth
 
 
 def _quiet_datasets() -> None:
-    """No per-episode "Map:" bars from ``datasets`` (LeRobot re-enables them after some calls)."""
+    """No per-episode "Map:" bars from ``datasets`` (LeRobot re-enables them after some calls), no encoder
+    summaries from libav on stderr."""
+    import av
     import datasets
 
     datasets.disable_progress_bars()
+    av.logging.set_level(av.logging.ERROR)
 
 
 class FrameLike(Protocol):
@@ -57,7 +60,9 @@ class DatasetSpec:
     width: int
     task: str
     video: bool = True
-    vcodec: str = "libsvtav1"
+    vcodec: str = "h264"
+    #: encoder speed preset (None = the codec's default)
+    vpreset: str | None = "veryfast"
     encoder_threads: int | None = None
     encoder_queue: int = 100
 
@@ -85,7 +90,8 @@ class DatasetRecorder:
         if spec.video and spec.cameras:
             from lerobot.configs.video import RGBEncoderConfig
 
-            self._encoder = RGBEncoderConfig(vcodec=spec.vcodec)
+            preset = {"preset": spec.vpreset} if spec.vpreset else {}
+            self._encoder = RGBEncoderConfig(vcodec=spec.vcodec, **preset)
         if resume:
             self._ds = self._resume_existing()
         else:

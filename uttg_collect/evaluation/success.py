@@ -206,10 +206,22 @@ def robot_limits(robot: str, env: Any) -> JointLimits:
 FollowerFactory = Callable[[str, JointLimits, float, float], Any]
 
 
-def _default_factory(spec: str, limits: JointLimits, rate_in: float, rate_out: float) -> Any:
+def robot_factory(robot: str) -> FollowerFactory:
+    """``make_follower`` with the robot's actuator groups (each arm and gripper planned on its own)."""
     from uttg_collect.methods import make_follower
 
-    return make_follower(spec, limits, rate_in, rate_out)
+    try:
+        from uttg_collect.kinematics.robot_config import load_robot
+
+        groups = load_robot(robot).actuator_groups
+    except (ImportError, KeyError, FileNotFoundError, ValueError):
+        groups = None
+
+    def factory(spec: str, limits: JointLimits, rate_in: float, rate_out: float) -> Any:
+        usable = groups if groups and sum(len(g) for g in groups) == limits.num_joints else None
+        return make_follower(spec, limits, rate_in, rate_out, usable)
+
+    return factory
 
 
 @dataclass
@@ -223,7 +235,7 @@ class SuccessBenchmark:
     video_dir: Path | None = None
     video_camera: str | None = None  # None: the task's default camera
     video_size: tuple[int, int] = (640, 480)
-    factory: FollowerFactory = _default_factory
+    factory: FollowerFactory | None = None  # None: make_follower with the robot's actuator groups
     progress: bool = True
     _replay_cache: dict[int, EpisodeResult] = field(default_factory=dict, init=False)
 
@@ -239,6 +251,8 @@ class SuccessBenchmark:
         width, height = self.video_size
         self.env = make_env(env_name, cameras=cameras, render=RenderConfig(width=width, height=height))
         self.limits = robot_limits(self.robot, self.env)
+        if self.factory is None:
+            self.factory = robot_factory(self.robot)
 
     def close(self) -> None:
         self.env.close()

@@ -42,6 +42,9 @@ class UttgConfig(TeleoperatorConfig):
     robot_model: str | None = None
     #: action key suffix for robots that are not uttg sim robots (LeRobot's convention: "<joint>.pos")
     action_suffix: str = ".pos"
+    #: the robot's action units: si (rad, m, gripper 0..1; uttg sim robots) or degrees (LeRobot arms with
+    #: use_degrees=true: joints in degrees, gripper 0..100); an inner leader is converted the same way
+    units: str = "si"
     #: auto (sim with a uttg sim robot and scripted/replay input, wall otherwise) | sim | wall
     clock: str = "auto"
     #: no input for this long: the command comes to rest until input resumes [s]

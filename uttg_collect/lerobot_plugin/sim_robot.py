@@ -224,7 +224,7 @@ class UttgSimRobot(Robot):
 
     def _publish(self) -> None:
         env = self._env
-        snapshot = SceneSnapshot(episode=self._episode, time=float(env.time),
+        snapshot = SceneSnapshot(episode=self._episode, time=self._steps / self.config.fps,
                                  measured=env.observe(render=False).qpos.copy(),
                                  objects=np.asarray(env.object_state(), dtype=float).copy(),
                                  scene=env.scene_state(), resets=self._resets)
@@ -290,8 +290,10 @@ class UttgSimRobot(Robot):
 
     @property
     def sim_time(self) -> float:
-        """Simulated seconds since the current episode's scene reset."""
-        return float(self._require_connected().time)
+        """Simulated seconds since the current episode's scene reset: exactly ``steps / fps`` (the physics has
+        run every physics step that starts before it)."""
+        self._require_connected()
+        return self._steps / self.config.fps
 
     @property
     def episode(self) -> int:

@@ -8,7 +8,8 @@ robot, an inner teleoperator whose joints are not the robot's.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,8 @@ from uttg_collect.lerobot_plugin.config_uttg import UttgConfig
 from uttg_collect.lerobot_plugin.errors import PluginConfigError
 from uttg_collect.lerobot_plugin.registry import SimLink, SimRobotRegistry
 from uttg_collect.lerobot_plugin.scene_views import LinkedSceneView, RestingSceneView
-from uttg_collect.sources.base import Source, SourceContext, SourceError
+from uttg_collect.lerobot_plugin.units import leader_entries, unit_scales
+from uttg_collect.sources.base import Source, SourceContext
 from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
 
 logger = logging.getLogger(__name__)
@@ -78,9 +80,11 @@ class TeleopSession:
     driver: Any
     link: SimLink | None
     method: str
+    #: robot units per SI unit (``--teleop.units``)
+    scales: np.ndarray
 
     def command(self) -> np.ndarray:
-        return self.driver.command()
+        return self.driver.command() * self.scales
 
     def close(self) -> None:
         try:
@@ -111,8 +115,16 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     model = resolve_model(config, link)
     robot = load_robot(model)
     keys = robot_action_keys(robot.action_names, link, config.action_suffix)
+    scales = unit_scales(robot.action_dim, robot.gripper_indices, config.units)
+    if link is not None and config.units != "si":
+        raise PluginConfigError(f"uttg sim robots take SI units: drop --teleop.units={config.units}")
     method = method_spec(config)
-    source = build_source(config.source, model)
+    source_config, inner = config.source, None
+    if isinstance(source_config, LeaderSourceConfig):
+        source_config, inner = _prepare_leader(source_config, robot.action_names, keys, scales)
+    source = build_source(source_config, model)
+    if inner is not None:
+        source.teleop = inner  # created (not connected) for the key check; the source connects it
     clock = choose_clock(config, link, source)
     limits = planning_limits(robot.action_limits(), robot.gripper_indices, 1.0)
     try:
@@ -144,8 +156,6 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
 
         driver = WallClockDriver(pipeline, config.rate_out, view, link, config.first_input_timeout_s)
 
-    if isinstance(config.source, LeaderSourceConfig):
-        _check_leader(config.source, source, robot.action_names, keys)
     context = SourceContext(
         action_names=tuple(robot.action_names), home_action=home, num_end_effectors=len(robot.end_effectors),
         gripper_indices=tuple(robot.gripper_indices), now=driver.now, env_name=link.env_name if link else "",
@@ -154,39 +164,48 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
         driver.clock.start()  # sources stamp on this clock from open() on
     try:
         source.open(context)
-    except SourceError:
-        source.close()
+        if link is not None:
+            link.set_scene_provider(source.initial_scene)
+        driver.start()
+    except BaseException:
+        source.close()  # a leader that connected must not stay connected
+        if link is not None:
+            link.set_scene_provider(None)
         raise
-    if link is not None:
-        link.set_scene_provider(source.initial_scene)
-    driver.start()
     logger.info("uttg teleoperator: %s source (%g Hz) -> %s at %g Hz on the %s clock, robot model %s%s",
                 source.name, source.nominal_rate, method, config.rate_out, clock, model,
                 f", linked to sim robot {link.env_name}" if link is not None else "")
-    return TeleopSession(keys=keys, source=source, pipeline=pipeline, driver=driver, link=link, method=method)
+    return TeleopSession(keys=keys, source=source, pipeline=pipeline, driver=driver, link=link, method=method,
+                         scales=scales)
 
 
-def _check_leader(config: LeaderSourceConfig, source: Any, names: tuple[str, ...], keys: tuple[str, ...]) -> None:
-    """Create the inner LeRobot teleoperator (not yet connected) and refuse joints that are not the robot's."""
+def _prepare_leader(
+    config: LeaderSourceConfig, names: tuple[str, ...], keys: tuple[str, ...], scales: np.ndarray
+) -> tuple[LeaderSourceConfig, Any]:
+    """Create the inner LeRobot teleoperator (not connected), refuse joints that are not the robot's, and map
+    its readings to SI units; returns the source config to build and the teleoperator (or None)."""
     if config.mapping != "joints" or config.joint_map or config.teleop is None:
-        return  # an explicit joint map or FK mapping: the source checks its own entries
+        return config, None  # an explicit joint map or FK mapping: the source checks its own entries
     from lerobot.teleoperators import make_teleoperator_from_config
 
     from uttg_collect.sources.base import SourceStartError
 
     try:
-        source.teleop = make_teleoperator_from_config(config.teleop)
+        inner = make_teleoperator_from_config(config.teleop)
     except Exception as err:  # noqa: BLE001 - LeRobot raises ValueError/ImportError/device errors
         raise SourceStartError(f"leader: cannot create teleoperator {config.teleop.type}: {err}") from err
     try:
-        inner = list(source.teleop.action_features)
+        inner_keys = list(inner.action_features)
     except Exception:  # noqa: BLE001 - some devices only know their features once connected
         logger.debug("inner teleoperator features unavailable before connect", exc_info=True)
-        return
-    check_inner_keys(config.teleop.type, inner, names, keys)
+        return config, inner
+    check_inner_keys(config.teleop.type, inner_keys, names, keys)
+    if np.any(scales != 1.0):
+        config = replace(config, joint_map=leader_entries(names, inner_keys, scales))
+    return config, inner
 
 
-def _lazy_fk(robot: Any):
+def _lazy_fk(robot: Any) -> Callable[[np.ndarray], np.ndarray]:
     """FK (pinocchio) built on first use: joint sources never need it."""
     holder: dict[str, Any] = {}
 

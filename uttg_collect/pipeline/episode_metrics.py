@@ -15,7 +15,7 @@ from uttg_collect.trajectory.limits import JointLimits
 
 #: latency is fitted on inputs at least this far from the episode's start and end [s]
 EDGE_S = 0.5
-MAX_LAG_S = 0.3
+MAX_LAG_S = 1.0
 
 
 def _finite(x: float) -> float | None:

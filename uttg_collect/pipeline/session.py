@@ -50,6 +50,11 @@ class SessionSummary:
         return self.successes / len(self.saved) if self.saved else 0.0
 
 
+def make_clock(kind: str) -> SimClock | WallClock:
+    """The clock a session runs on; open the source with its ``now`` (``rig.open_source(clock.now)``)."""
+    return WallClock() if kind == "wall" else SimClock()
+
+
 class _Tee:
     def __init__(self, sinks: list[FrameSink]) -> None:
         self.sinks = sinks
@@ -70,6 +75,7 @@ class RecordingSession:
         events: EpisodeEvents | None = None,
         display: FrameSink | None = None,
         on_episode: Callable[[EpisodeResult, int | None], None] | None = None,
+        clock: SimClock | WallClock | None = None,
     ) -> None:
         if settings.clock not in ("sim", "wall"):
             raise ValueError(f"clock must be 'sim' or 'wall', got {settings.clock!r}")
@@ -82,7 +88,7 @@ class RecordingSession:
         self.display = display
         self.on_episode = on_episode
         self._next_index = recorder.next_index if recorder is not None else 0
-        self.clock = WallClock() if settings.clock == "wall" else SimClock()
+        self.clock = clock or make_clock(settings.clock)
         if not rig.source_opened:
             rig.open_source(self.clock.now)
 

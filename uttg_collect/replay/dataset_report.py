@@ -144,7 +144,8 @@ def evaluate_dataset(dataset: RecordedDataset | str | Path, rules: FlagRules | N
             quality = EpisodeQuality(index, readable=False, problems=problems + [str(err)])
             if record is not None:
                 outcome = record.meta.get("outcome") or {}
-                quality.figures.update(success=outcome.get("success"), method=record.method)
+                quality.figures.update(success=outcome.get("success"), max_reward=outcome.get("max_reward"),
+                                       method=record.method)
             episodes.append(quality)
             continue
         quality = episode_quality(frames, record, layout, limits, dataset.fps)

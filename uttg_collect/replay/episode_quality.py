@@ -55,7 +55,11 @@ def accepted_targets(record: EpisodeRecord) -> tuple[np.ndarray, np.ndarray]:
 
 def regenerate_commands(record: EpisodeRecord, limits: JointLimits, layout: ActionLayout, start_q: np.ndarray,
                         duration_s: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """The recorded method's output for the stored input, offline (no sim): ``(t (M,), q (M, A))``."""
+    """The recorded method's output for the stored input, offline (no sim): ``(t (M,), q (M, A))``.
+
+    The follower is built as the recording rig builds it (planning limits with the gripper margin, one
+    planner per actuator group); the episode record does not store the groups, so the robot's are used.
+    """
     from uttg_collect.evaluation.stream import InputStream, run_follower
     from uttg_collect.methods import make_follower
     from uttg_collect.pipeline.rig import planning_limits
@@ -70,8 +74,10 @@ def regenerate_commands(record: EpisodeRecord, limits: JointLimits, layout: Acti
     stream = InputStream(np.asarray(a["input_stamp"], float)[valid], np.asarray(a["input_arrival"], float)[valid],
                          np.asarray(a["target_q"], float)[valid])
     plan_limits = planning_limits(limits, layout.grippers, float(record.meta.get("gripper_margin", 1.0)))
-    follower = make_follower(record.method, plan_limits, rate_in, rate_out)
-    run = run_follower(follower, stream, rate_out, np.asarray(start_q, float), duration_s)
+    groups = record.meta.get("groups") or layout.groups  # the rig plans each arm and gripper on its own
+    follower = make_follower(record.method, plan_limits, rate_in, rate_out, groups)
+    # the recorder's ticks: k / rate_out for k < duration * rate_out (the last one a tick before the end)
+    run = run_follower(follower, stream, rate_out, np.asarray(start_q, float), duration_s - 1.0 / rate_out)
     return run.times, run.positions
 
 

@@ -20,6 +20,8 @@ class ActionLayout:
     names: tuple[str, ...]
     arm: tuple[int, ...]
     grippers: tuple[int, ...]
+    #: actuators the recorder plans independently (``RobotConfig.actuator_groups``); None = all together
+    groups: tuple[tuple[int, ...], ...] | None = None
 
     def unit(self, index: int) -> str:
         return "normalized" if index in self.grippers else "rad"
@@ -35,7 +37,7 @@ def action_layout(robot: str | None, names: Sequence[str]) -> ActionLayout:
             config = load_robot(robot)
             if not names or tuple(config.action_names) == names:
                 return ActionLayout(tuple(config.action_names), tuple(config.arm_indices),
-                                    tuple(config.gripper_indices))
+                                    tuple(config.gripper_indices), tuple(config.actuator_groups))
             logger.warning("robot %r has actions %s, the dataset %s; guessing arm joints from the names",
                            robot, list(config.action_names), list(names))
         except Exception as err:  # noqa: BLE001 - unknown robot or unreadable URDF: fall back to names

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
@@ -13,6 +12,7 @@ from uttg_collect.replay.dataset_plots import EpisodeSeries, plot_episode_joints
 from uttg_collect.replay.dataset_report import DatasetReport
 from uttg_collect.replay.episode_quality import accepted_targets
 from uttg_collect.replay.errors import ReplayError
+from uttg_collect.replay.jsonable import dumps
 from uttg_collect.replay.records import load_record
 from uttg_collect.replay.report_markdown import render_markdown
 
@@ -35,25 +35,6 @@ def episode_series(dataset: RecordedDataset, index: int) -> EpisodeSeries:
     label = "operator input (joint target after IK)" if record.input_kind == "poses" else "operator input"
     return EpisodeSeries(index, frame_t, frames.state, frames.action, command_t, command_q,
                          input_t if len(input_t) else None, input_q if len(input_t) else None, label)
-
-
-def _json_default(value: object) -> object:
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return str(value)
-
-
-def _clean(value: object) -> object:
-    """NaN/inf (not JSON) -> None, recursively."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_clean(v) for v in value]
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 def write_report(report: DatasetReport, dataset: RecordedDataset, out_dir: str | Path,
@@ -79,7 +60,6 @@ def write_report(report: DatasetReport, dataset: RecordedDataset, out_dir: str |
     plots.append("episodes_overview.png")
     data = report.to_dict()
     data["plots"] = plots
-    text = json.dumps(_clean(json.loads(json.dumps(data, default=_json_default))), indent=2, allow_nan=False)
-    (out / "report.json").write_text(text, encoding="utf-8")
+    (out / "report.json").write_text(dumps(data), encoding="utf-8")
     (out / "report.md").write_text(render_markdown(report, plots, drop_command), encoding="utf-8")
     return [out / "report.json", out / "report.md", *(out / p for p in plots)]

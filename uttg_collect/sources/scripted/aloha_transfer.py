@@ -75,23 +75,18 @@ class AlohaTransferScript(Script):
     num_grippers = 2
 
     def phases(self) -> list[Phase]:
-        # Like a person: pause where precision matters (before going in, after closing) so the arm, which
-        # follows the stream with some lag, has arrived before the next move starts.
+        # Like a person watching the robot: where precision matters, wait until the arm has arrived or the
+        # grip has closed before the next move (the arm follows the stream with the method's lag).
         return [
-            Phase("right: open, above the cube", 1.3, self._right_pregrasp),
-            Phase("right: steady", 0.3, _hold),
-            Phase("right: down to the cube", 0.9, self._right_grasp),
-            Phase("right: steady", 0.2, _hold),
-            Phase("right: close", 0.5, lambda s, f: f.with_gripper(RIGHT, CLOSED)),
-            Phase("right: let the grip settle", 0.4, _hold),
-            Phase("right: bring the cube to mid-air", 1.5, self._right_meet),
-            Phase("settle", 0.4, _hold),
-            Phase("left: open, in front of the cube", 1.2, self._left_pregrasp),
-            Phase("left: steady", 0.2, _hold),
-            Phase("left: onto the cube", 0.7, self._left_grasp),
-            Phase("left: close", 0.5, lambda s, f: f.with_gripper(LEFT, CLOSED)),
-            Phase("left: let the grip settle", 0.3, _hold),
-            Phase("right: open", 0.4, lambda s, f: f.with_gripper(RIGHT, OPEN)),
+            Phase("right: open, above the cube", 1.3, self._right_pregrasp, wait="pose"),
+            Phase("right: down to the cube", 0.9, self._right_grasp, wait="pose"),
+            Phase("right: close", 0.5, lambda s, f: f.with_gripper(RIGHT, CLOSED), wait="grip"),
+            Phase("right: bring the cube to mid-air", 1.5, self._right_meet, wait="pose"),
+            Phase("settle", 0.2, _hold),
+            Phase("left: open, in front of the cube", 1.2, self._left_pregrasp, wait="pose"),
+            Phase("left: onto the cube", 0.7, self._left_grasp, wait="pose"),
+            Phase("left: close", 0.5, lambda s, f: f.with_gripper(LEFT, CLOSED), wait="grip"),
+            Phase("right: open", 0.4, lambda s, f: f.with_gripper(RIGHT, OPEN), wait="grip"),
             Phase("right: back off", 0.7, self._right_retreat),
             Phase("left: hold", 0.6, _hold),
         ]

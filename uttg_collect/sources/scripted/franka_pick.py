@@ -36,12 +36,10 @@ class FrankaPickScript(Script):
     def phases(self) -> list[Phase]:
         hold = lambda s, f: f  # noqa: E731
         return [
-            Phase("open, above the cube", 1.5, self._pregrasp),
-            Phase("steady", 0.3, hold),
-            Phase("down to the cube", 1.0, self._grasp),
-            Phase("close", 0.6, lambda s, f: f.with_gripper(0, CLOSED)),
-            Phase("let the grip settle", 0.4, hold),
-            Phase("lift", 1.2, self._lift),
+            Phase("open, above the cube", 1.5, self._pregrasp, wait="pose"),
+            Phase("down to the cube", 1.0, self._grasp, wait="pose"),
+            Phase("close", 0.6, lambda s, f: f.with_gripper(0, CLOSED), wait="grip"),
+            Phase("lift", 1.2, self._lift, wait="pose"),
             Phase("hold", 1.5, hold),
         ]
 

@@ -40,9 +40,13 @@ GoalFn = Callable[[SceneView, Keyframe], Keyframe]
 
 @dataclass(frozen=True)
 class Phase:
+    """Move to ``goal`` in ``duration``; then, like a person watching the robot, wait (up to a timeout)
+    until the arm has arrived (``wait="pose"``) or the grippers have stopped moving (``wait="grip"``)."""
+
     name: str
     duration: float  # nominal [s]
     goal: GoalFn
+    wait: str = ""
 
 
 def min_jerk(s: float) -> float:

@@ -18,6 +18,17 @@ from uttg_collect.sources.scripted.noise import HumanNoise, NoiseConfig
 
 logger = logging.getLogger(__name__)
 
+#: how long the operator waits at most for the robot to arrive before moving on [s]
+WAIT_TIMEOUT_S = 3.0
+#: "arrived": every measured TCP within this of its goal
+ARRIVED_POS_M = 0.015
+ARRIVED_ROT_RAD = np.radians(10.0)
+#: "gripper done": at its goal, or stopped (blocked by the object) after moving this far toward it
+GRIP_AT_GOAL = 0.08
+GRIP_MOVED = 0.2
+GRIP_STILL = 0.01
+GRIP_STILL_SAMPLES = 4
+
 
 class Script(ABC):
     """A task solution as phases; ``env_names`` are the envs it solves."""
@@ -93,8 +104,10 @@ class ScriptedSource(Source):
         self._sample_index = 0
         self._done = False
         self._next_stamp = 0.0
+        self._waited = False
+        self._grips: list[np.ndarray] = [grippers]
         self._begin_next_phase(0.0)
-        self.stats = {"samples": 0}
+        self.stats = {"samples": 0, "waited_ms": 0}
 
     def _begin_next_phase(self, t: float) -> None:
         if self._phase_index >= 0:
@@ -105,13 +118,42 @@ class ScriptedSource(Source):
             return
         phase = self._phases[self._phase_index]
         self._goal = phase.goal(self._scene, self._current)
+        self._grip_start = self._grips[-1] if self._grips else self._current.gripper
         self._phase_start = t
         self._phase_end = t + phase.duration * self._noise.pace()
         logger.debug("scripted: phase %s from t=%.2f to %.2f", phase.name, t, self._phase_end)
 
+    def _arrived(self, wait: str) -> bool:
+        if wait == "pose":
+            measured = np.asarray(self._scene.tcp_poses(), dtype=float)
+            for actual, goal in zip(measured, self._goal.poses, strict=True):
+                if np.linalg.norm(actual[:3, 3] - goal[:3, 3]) > ARRIVED_POS_M:
+                    return False
+                cos = (np.trace(actual[:3, :3].T @ goal[:3, :3]) - 1.0) / 2.0
+                if np.arccos(np.clip(cos, -1.0, 1.0)) > ARRIVED_ROT_RAD:
+                    return False
+            return True
+        if wait == "grip":
+            recent = self._grips[-GRIP_STILL_SAMPLES:]
+            now, goal = recent[-1], self._goal.gripper
+            still = len(recent) == GRIP_STILL_SAMPLES and np.ptp(np.stack(recent), axis=0) < GRIP_STILL
+            moved = np.abs(now - goal) < np.abs(self._grip_start - goal) - GRIP_MOVED
+            return bool(np.all((np.abs(now - goal) < GRIP_AT_GOAL) | (still & moved)))
+        return True
+
     def _keyframe_at(self, t: float) -> Keyframe:
         while not self._done and t >= self._phase_end:
-            self._begin_next_phase(self._phase_end)
+            wait = self._phases[self._phase_index].wait
+            if wait and t - self._phase_end < WAIT_TIMEOUT_S and not self._arrived(wait):
+                if not self._waited:
+                    self._wait_started = t
+                self._waited = True
+                return self._goal  # hold the goal until the robot gets there
+            if self._waited:
+                self.count("waited_ms", int(1e3 * (t - self._wait_started)))
+            start = t if self._waited else self._phase_end
+            self._waited = False
+            self._begin_next_phase(start)
         if self._done:
             return self._current
         s = (t - self._phase_start) / max(self._phase_end - self._phase_start, 1e-9)
@@ -121,9 +163,11 @@ class ScriptedSource(Source):
         out: list[Sample] = []
         while not self._done and self._next_stamp + self.latency_s <= now + 1e-9:
             t = self._next_stamp
+            self._grips = [*self._grips[-GRIP_STILL_SAMPLES + 1:],
+                           np.asarray(self._scene.measured_action())[list(self.context.gripper_indices)]]
             frame = self._keyframe_at(t)
             poses = self._noise.perturb(t, frame.poses)
-            out.append(Sample(t=t, t_arrival=t + self.latency_s, poses=poses, gripper=frame.gripper.copy(),
+            out.append(Sample(t=t, t_arrival=t + self.latency_s, poses=poses, gripper=np.clip(frame.gripper, 0, 1),
                               seq=self._sample_index))
             self._sample_index += 1
             nominal = self._sample_index / self.rate_hz
