@@ -10,6 +10,7 @@ Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizo
 ``horizon_ms``  predictor lead: how far ahead of the newest sample the predicted points look
 ``points``      number of predicted points after the newest target
 ``grid_ms``     rapid mode: knots at (newest stamp + grid_ms + k x spacing) instead of a receding horizon
+``grid_periods``, ``horizon_periods``: the same two in input periods (what the presets use)
 ``spacing_ms``  rapid mode: knot spacing (default: the input period); ``hold`` 1 = hold one prediction
 ``tick``        rapid mode: 1 = re-plan every output period (paper), 0 = only when an input arrives
 ``weight``      data weight of the predicted point
@@ -38,13 +39,19 @@ class UnknownMethodError(ValueError):
 #: Tuned operating points (see README "Benchmarks"): name -> (base method, parameters).
 PRESETS: dict[str, tuple[str, dict[str, str]]] = {
     # Knots on a grid 1.5 input periods after each sample, one predicted point, strong smoothing.
-    "uttg-smooth": ("uttg-rapid+kf", {"grid_ms": "60", "horizon_ms": "0", "points": "1", "mu": "0.5", "q": "2", "tick": "0"}),
+    "uttg-smooth": (
+        "uttg-rapid+kf",
+        {"grid_periods": "1.5", "horizon_periods": "0", "points": "1", "mu": "0.5", "q": "2", "tick": "0"},
+    ),
     # Knots one input period after each sample, led by the predictor by the same amount, light smoothing.
-    "uttg-fast": ("uttg-rapid+kf", {"grid_ms": "40", "horizon_ms": "40", "points": "1", "mu": "0.8", "q": "5", "tick": "0"}),
+    "uttg-fast": (
+        "uttg-rapid+kf",
+        {"grid_periods": "1", "horizon_periods": "1", "points": "1", "mu": "0.8", "q": "5", "tick": "0"},
+    ),
 }
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")
-_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick"}
+_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods"}
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
 
 
@@ -125,6 +132,10 @@ def make_follower(
         updates["inserted_weight"] = numeric["inserted_weight"]
     if "spacing_ms" in numeric:
         updates["knot_spacing"] = numeric["spacing_ms"] / 1000.0
+    if "grid_periods" in numeric:
+        updates["grid_latency"] = numeric["grid_periods"] * input_period
+    if "horizon_periods" in numeric:
+        updates["prediction_horizon"] = numeric["horizon_periods"] * input_period
     if "tick" in numeric:
         updates["replan_every_tick"] = bool(numeric["tick"])
     if "grid_ms" in numeric:

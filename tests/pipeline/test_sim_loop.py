@@ -69,7 +69,7 @@ def test_a_dying_source_brings_the_command_to_rest_and_ends_the_episode(aloha_ho
 def test_scripted_task_is_solved_through_ik_and_uttg(robot: str) -> None:
     rig = _rig(ScriptedSource(25.0), robot=robot, cameras=())
     try:
-        result = run_episode_sim(rig, EpisodeSpec(0, seed=1, time_limit_s=16.0))
+        result = run_episode_sim(rig, EpisodeSpec(0, seed=1, time_limit_s=25.0))
     finally:
         rig.close()
     assert result.success, f"{robot}: max reward {result.max_reward}, {result.reason}"

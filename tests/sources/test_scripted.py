@@ -15,31 +15,41 @@ ALOHA = load_robot("aloha")
 
 
 class _Scene:
-    """A static scene: the cube where it was drawn, the robot at home."""
+    """The cube where it was drawn; a perfect robot that is wherever the last sample told it to be."""
 
     time = 0.0
 
     def __init__(self, robot, cube):
-        self.robot, self.cube, self.fk = robot, np.asarray(cube, float), ForwardKinematics(robot)
+        self.robot, self.cube = robot, np.asarray(cube, float)
+        self.action = robot.home_action.copy()
+        self.tcp = ForwardKinematics(robot).from_action(self.action)
+
+    def follow(self, sample) -> None:
+        self.tcp = sample.poses
+        self.action[list(self.robot.gripper_indices)] = sample.gripper
 
     def object_state(self):
         return self.cube
 
     def measured_action(self):
-        return self.robot.home_action.copy()
+        return self.action.copy()
 
     def tcp_poses(self):
-        return self.fk.from_action(self.robot.home_action)
+        return self.tcp.copy()
 
 
 def _run(seed: int, noise: NoiseConfig | None = None, env: str = "aloha_transfer_cube", robot=ALOHA):
     source = ScriptedSource(25.0, noise)
     source.open(SourceContext(robot.action_names, robot.home_action, len(robot.end_effectors),
                               robot.gripper_indices, env_name=env))
-    source.start_episode(EpisodeContext(0, seed, _Scene(robot, [0.1, 0.5, 0.02, 1, 0, 0, 0])))
+    scene = _Scene(robot, [0.1, 0.5, 0.02, 1, 0, 0, 0])
+    source.start_episode(EpisodeContext(0, seed, scene))
     samples, t = [], 0.0
     while not source.finished() and t < 30.0:
-        samples += source.poll(t)
+        new = source.poll(t)
+        for sample in new:
+            scene.follow(sample)
+        samples += new
         t += 0.005
     return source, samples
 
@@ -52,7 +62,20 @@ def test_stream_is_deterministic_per_seed_and_at_the_input_rate() -> None:
     assert not np.allclose(a[40].poses, c[40].poses)
     gaps = np.diff([s.t for s in a])
     assert np.median(gaps) == pytest.approx(0.04, abs=1e-3) and gaps.min() > 0.03 and gaps.max() < 0.05
-    assert 8.0 < a[-1].t < 13.0  # the script takes ~10.8 s, +-15 % pace per phase
+    assert 6.5 < a[-1].t < 11.0  # the script takes ~8.6 s, +-15 % pace per phase, no waiting here
+
+
+def test_the_operator_waits_for_a_slow_robot() -> None:
+    """A robot that never moves: each waiting phase holds its goal for the timeout, then moves on."""
+    source = ScriptedSource(25.0)
+    source.open(SourceContext(ALOHA.action_names, ALOHA.home_action, 2, ALOHA.gripper_indices,
+                              env_name="aloha_transfer_cube"))
+    source.start_episode(EpisodeContext(0, 0, _Scene(ALOHA, [0.1, 0.5, 0.02, 1, 0, 0, 0])))
+    t = 0.0
+    while not source.finished() and t < 60.0:
+        source.poll(t)
+        t += 0.01
+    assert source.finished() and t > 25.0 and source.stats["waited_ms"] > 20000
 
 
 def test_targets_are_valid_poses_starting_at_the_robot() -> None:
