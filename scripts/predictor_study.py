@@ -34,12 +34,15 @@ def main() -> int:
     parser.add_argument("--delays-ms", default="0,40,80")
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
     parser.add_argument("--out", type=Path, default=Path("docs/predictor_study.png"))
+    parser.add_argument("--pairs", default=",".join(f"{a}/{b}" for a, b in PAIRS),
+                        help="comma-separated WITHOUT/WITH method pairs")
     parser.add_argument("--readme", type=Path, default=None)
     args = parser.parse_args()
 
     robot = load_robot("aloha")
     episodes = load_joint_stream(args.input)[: args.episodes]
-    methods = [m for pair in PAIRS for m in pair]
+    pairs = [tuple(p.split("/")) for p in args.pairs.split(",")]
+    methods = list(dict.fromkeys(m for pair in pairs for m in pair))
     delays = [float(d) for d in args.delays_ms.split(",")]
     rows = {}
     for delay in delays:
@@ -55,10 +58,10 @@ def main() -> int:
         "|---|---|---|---|---|---|",
     ]
     for delay, res in rows.items():
-        for plain, predicted in PAIRS:
+        for plain, predicted in pairs:
             e0, e1 = res[plain]["tracking_error_lag0"], res[predicted]["tracking_error_lag0"]
             m0, m1 = res[plain]["mav"], res[predicted]["mav"]
-            lines.append(f"| {delay:g} | {plain.removeprefix('uttg-')} | {1000 * e0:.2f} / {1000 * e1:.2f} | "
+            lines.append(f"| {delay:g} | {plain} → {predicted} | {1000 * e0:.2f} / {1000 * e1:.2f} | "
                          f"{100 * (1 - e1 / e0):.0f} % | {m0:.3f} / {m1:.3f} | {m1 / m0:.2f} |")
     text = "\n".join(lines)
     print(text)

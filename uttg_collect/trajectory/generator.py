@@ -118,6 +118,7 @@ class OnlineGenerator(Follower):
         self._plan = None
         self._queue: deque[tuple[float, np.ndarray]] = deque()
         self._newest: tuple[float, np.ndarray] | None = None
+        self._newest_arrival = -np.inf
         self._fresh = False
         self._renewal = np.inf
         self._renewal_knot = np.inf
@@ -140,6 +141,7 @@ class OnlineGenerator(Follower):
         if self.predictor is not None:
             self.predictor.update(t, q)
         self._newest = (t, q)
+        self._newest_arrival = max(self._last_time, t)  # the latest output time the generator has seen
         self._fresh = True
         if self.config.mode is Mode.PRECISE:
             if len(self._queue) >= self.config.max_queue:
@@ -275,7 +277,8 @@ class OnlineGenerator(Follower):
     def _prediction(self, now: float, at: float) -> np.ndarray | None:
         if self.predictor is None or self._newest is None:
             return None
-        if now - self._newest[0] > self.config.stale_periods * self.config.input_period:
+        # Stale = no input *arrived* for a while (a constant transport delay is not staleness).
+        if now - self._newest_arrival > self.config.stale_periods * self.config.input_period:
             return None
         predicted = self.predictor.predict(at, now)
         if predicted is None or not np.all(np.isfinite(predicted)):
