@@ -86,11 +86,13 @@ def _latency(figures: dict, t: np.ndarray, y: np.ndarray, ref_t: np.ndarray, ref
 
     if len(ref_t) == 0 or len(t) < 4:
         return
-    window = (ref_t >= t[0] + EDGE_S) & (ref_t + MAX_LAG_S <= t[-1] - EDGE_S)
+    # Short episodes: search a shorter lag range so half the window is still left to compare.
+    max_lag = min(MAX_LAG_S, max((t[-1] - t[0] - 2 * EDGE_S) / 2, 0.05))
+    window = (ref_t >= t[0] + EDGE_S) & (ref_t + max_lag <= t[-1] - EDGE_S)
     if window.sum() < 5:
         return
-    lat = metrics.latency(t, y, ref_t[window], ref_q[window], max_lag=MAX_LAG_S)
-    figures.update(latency_ms=1e3 * lat.latency, latency_at_cap=bool(lat.latency >= MAX_LAG_S - 1e-3),
+    lat = metrics.latency(t, y, ref_t[window], ref_q[window], max_lag=max_lag)
+    figures.update(latency_ms=1e3 * lat.latency, latency_at_cap=bool(lat.latency >= max_lag - 1e-3),
                    tracking_error_mrad=1e3 * lat.error, tracking_error_lag0_mrad=1e3 * lat.error_lag0,
                    max_error_mrad=1e3 * lat.max_error)
 
