@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import queue
 import threading
 import time
 from typing import Any
 
 from uttg_collect.sources.base import EpisodeContext, Sample, Source, SourceConfigError, SourceContext, SourceStartError
+from uttg_collect.sources.inbox import SampleInbox
 from uttg_collect.sources.joint_map import FkMapper, JointMapper
 
 logger = logging.getLogger(__name__)
@@ -54,8 +54,7 @@ class LeaderSource(Source):
         self.rate_hz = float(rate_hz)
         self.calibrate = calibrate
         self.max_errors = max_errors
-        self._queue: queue.SimpleQueue[Sample] = queue.SimpleQueue()
-        self._event = threading.Event()
+        self._inbox = SampleInbox()
         self._running = False
         self._thread: threading.Thread | None = None
         self._seq = 0
@@ -105,7 +104,7 @@ class LeaderSource(Source):
                 if errors >= self.max_errors:
                     self._failure = f"leader {self.device} stopped answering ({type(err).__name__}: {err})"
                     logger.error(self._failure)
-                    self._event.set()
+                    self._inbox.wake()
                     return
             else:
                 errors = 0
@@ -132,8 +131,7 @@ class LeaderSource(Source):
                 logger.warning("leader: reading not usable (%s)", err)
             return
         self._seq += 1
-        self._queue.put(sample)
-        self._event.set()
+        self._inbox.put(sample)
 
     def start_episode(self, episode: EpisodeContext) -> None:
         if isinstance(self.mapper, FkMapper):
@@ -141,16 +139,10 @@ class LeaderSource(Source):
         self.poll(0.0)  # drop readings taken between episodes
 
     def poll(self, now: float) -> list[Sample]:
-        out = []
-        while True:
-            try:
-                out.append(self._queue.get_nowait())
-            except queue.Empty:
-                return out
+        return self._inbox.drain()
 
     def wait(self, timeout: float) -> None:
-        self._event.wait(timeout)
-        self._event.clear()
+        self._inbox.wait(timeout)
 
     def close(self) -> None:
         self._running = False

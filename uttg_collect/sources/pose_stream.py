@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import ipaddress
 import logging
-import queue
 import socket
 import threading
 from collections import deque
@@ -19,6 +18,7 @@ from collections import deque
 import numpy as np
 
 from uttg_collect.sources.base import EpisodeContext, Sample, Source, SourceConfigError, SourceContext, SourceStartError
+from uttg_collect.sources.inbox import SampleInbox
 from uttg_collect.sources.pose_codec import DatagramError, decode, split_mac, verify
 
 logger = logging.getLogger(__name__)
@@ -67,8 +67,7 @@ class PoseStreamSource(Source):
         self.secret = secret
         self.max_datagram = int(max_datagram)
         self.base_from_sender = np.eye(4) if base_from_sender is None else np.asarray(base_from_sender, dtype=float)
-        self._queue: queue.SimpleQueue[Sample] = queue.SimpleQueue()
-        self._event = threading.Event()
+        self._inbox = SampleInbox()
         self._running = False
         self._sock: socket.socket | None = None
         self._thread: threading.Thread | None = None
@@ -156,24 +155,17 @@ class PoseStreamSource(Source):
         self._seen_set.add(msg.seq)
         self._last_seq, self._last_t = msg.seq, msg.t
         poses = self.base_from_sender @ msg.poses
-        self._queue.put(Sample(t=msg.t, t_arrival=arrival, poses=poses, gripper=msg.gripper, seq=msg.seq))
+        self._inbox.put(Sample(t=msg.t, t_arrival=arrival, poses=poses, gripper=msg.gripper, seq=msg.seq))
         self.count("accepted")
-        self._event.set()
 
     def start_episode(self, episode: EpisodeContext) -> None:
         self.poll(0.0)  # drop what arrived between episodes
 
     def poll(self, now: float) -> list[Sample]:
-        out = []
-        while True:
-            try:
-                out.append(self._queue.get_nowait())
-            except queue.Empty:
-                return out
+        return self._inbox.drain()
 
     def wait(self, timeout: float) -> None:
-        self._event.wait(timeout)
-        self._event.clear()
+        self._inbox.wait(timeout)
 
     def close(self) -> None:
         self._running = False
