@@ -54,11 +54,14 @@ def main() -> int:
     clock = WallClock()
     rig.open_source(clock.now)
     sink = None
-    if args.camera:
-        from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
+    if args.camera:  # as uttg-record does on the wall clock: render and write in a recorder process
+        from uttg_collect.dataset.writer import DatasetSpec
+        from uttg_collect.pipeline.recorder_process import RecorderProcess
 
-        sink = DatasetRecorder(DatasetSpec("local/jitter", Path(tempfile.mkdtemp()) / "ds", 50, "aloha",
-                                           tuple(rig.robot.action_names), cameras, 480, 640, "jitter"))
+        spec = DatasetSpec("local/jitter", Path(tempfile.mkdtemp()) / "ds", 50, "aloha",
+                           tuple(rig.robot.action_names), cameras, 480, 640, "jitter")
+        sink = RecorderProcess(rig.env_name, cameras, rig.render_config, spec, nq=rig.env.model.nq)
+    rig.planner_process()
     late, send_times, measured, episode = [], [], 0.0, 0
     load_before = os.getloadavg()
     bare = baseline(args.rate)

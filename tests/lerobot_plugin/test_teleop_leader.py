@@ -89,8 +89,9 @@ def test_dying_source_decelerates_to_rest_and_says_why(tmp_path, registry, aloha
         teleop.disconnect()
     assert "input lost" in caplog.text and "stopped answering" in caplog.text and "USB cable pulled" in caplog.text
     t = stamps - stamps[0]
-    speed = np.abs(np.diff(values[:, 0])) / np.diff(t)
-    assert speed[(t[1:] > 0.3) & (t[1:] < 0.55)].mean() > 0.15  # moving with the leader before it died
+    # it followed the leader (0.3 rad/s for 0.6 s of the leader's own time) before it died; a travel, not a
+    # speed in a wall-clock window, so a loaded CPU that delays the start does not fail it
+    assert values[-1, 0] - rest[next(iter(rest))] > 0.1
     tail = values[t > 1.7]
     assert np.ptp(tail, axis=0).max() < 1e-9  # at rest and holding
     assert np.array([held[k] for k in held]) == pytest.approx(tail[-1], abs=1e-9)

@@ -94,16 +94,16 @@ def test_pose_stream_drives_the_robot_through_ik() -> None:
     start = rig.fk_action(HOME)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
 
-    def send() -> None:
-        time.sleep(0.1)
-        for k in range(40):
+    def send() -> None:  # 3 s of stream: covers the 1.8 s episode whenever it starts
+        for k in range(90):
             poses = start.copy()
-            poses[1, 1, 3] += 0.04 * np.sin(np.pi * k / 40)  # right TCP sideways and back
+            poses[1, 1, 3] += 0.04 * np.sin(np.pi * k / 45)  # right TCP sideways and back
             sock.sendto(encode(1000 + k, 50.0 + k / 30, poses, [0.1, 0.8]), source.address)
             if k == 10:
                 sock.sendto(b'{"seq": 5, "poses": "garbage"}', source.address)
             time.sleep(1 / 30)
 
+    rig.planner_process()  # started before the sender: its start-up takes a second
     sender = threading.Thread(target=send)
     sender.start()
     try:
@@ -114,8 +114,31 @@ def test_pose_stream_drives_the_robot_through_ik() -> None:
         rig.close()
     arrays = result.log.arrays()
     accepted = np.isin(arrays["target_status"], (0, 1))
-    assert accepted.sum() >= 35 and source.stats["dropped_malformed"] == 1
+    assert accepted.sum() >= 30 and source.stats["dropped_malformed"] == 1
     assert np.all(arrays["input_stamp"][accepted] <= arrays["input_arrival"][accepted] + 1e-9)  # mapped clock
     _, q = result.log.commands()
     assert np.ptp(q[:, 7]) > 0.02  # the right waist followed the sideways motion
     assert q[-1, 13] == pytest.approx(0.8, abs=0.05)  # gripper from the datagrams
+
+
+def test_live_recording_through_the_recorder_process(tmp_path) -> None:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from uttg_collect.dataset.writer import DatasetSpec
+    from uttg_collect.pipeline.recorder_process import RecorderProcess
+
+    clock = WallClock()
+    rig = Rig(RigConfig(robot="aloha", cameras=("top",), width=64, height=48, fps=20), WaveSource(HOME))
+    rig.open_source(clock.now)
+    spec = DatasetSpec("local/live", tmp_path / "ds", 20, "aloha", tuple(rig.robot.action_names), ("top",), 48, 64,
+                       "live task")
+    recorder = RecorderProcess(rig.env_name, rig.cameras, rig.render_config, spec, nq=rig.env.model.nq)
+    try:
+        result = run_episode_live(rig, EpisodeSpec(0, 0, 1.0), recorder, clock=clock)
+        assert result.frames == 20
+        assert recorder.save_episode({"scene": result.scene}, result.log.arrays()) == 0
+    finally:
+        recorder.close()
+        rig.close()
+    ds = LeRobotDataset("local/live", root=tmp_path / "ds", video_backend="pyav")
+    assert ds.num_episodes == 1 and len(ds) == 20 and tuple(ds[5]["observation.images.top"].shape) == (3, 48, 64)

@@ -113,15 +113,24 @@ def record(cfg) -> int:
         )
         clock = make_clock(res.clock)
         rig.open_source(clock.now)  # a device or port that fails is reported before any file is written
-        recorder = DatasetRecorder(DatasetSpec(
+        spec = DatasetSpec(
             repo_id=res.repo_id, root=res.root, fps=res.fps, robot_type=cfg.robot,
             action_names=tuple(rig.robot.action_names), cameras=tuple(res.cameras), height=res.height,
             width=res.width, task=res.task, video=cfg.dataset.video, vcodec=cfg.dataset.vcodec,
-            vpreset=cfg.dataset.vpreset), resume=cfg.resume)
+            vpreset=cfg.dataset.vpreset)
+        names = tuple(rig.robot.action_names)
+        display = None
+        if res.clock == "wall":  # render and write in a child process: keeps the servo's ticks on time
+            from uttg_collect.pipeline.recorder_process import RecorderProcess
+
+            recorder = RecorderProcess(res.env, res.cameras, rig.render_config, spec, resume=cfg.resume,
+                                       display_names=names if cfg.display_data else None, nq=rig.env.model.nq)
+        else:
+            recorder = DatasetRecorder(spec, resume=cfg.resume)
+            display = make_display(cfg.display_data, names)
         recorder.record_session({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "resume": cfg.resume,
                                  "first_episode": recorder.next_index, "config": _jsonable_config(cfg),
                                  **rig.describe()})
-        display = make_display(cfg.display_data, tuple(rig.robot.action_names))
         logger.info("recording %d episode(s) of %s with %s (%s clock, %s in -> %g Hz out, %d fps) into %s",
                     cfg.dataset.num_episodes, res.env, source.name, res.clock, f"{source.nominal_rate:g} Hz",
                     cfg.output_rate, res.fps, res.root)

@@ -37,6 +37,7 @@ def _quiet_datasets() -> None:
 
     datasets.disable_progress_bars()
     av.logging.set_level(av.logging.ERROR)
+    av.logging.set_libav_level(av.logging.ERROR)  # LeRobot's encoder threads restore libav's own logging
 
 
 class FrameLike(Protocol):

@@ -10,6 +10,7 @@ This package is the only place that knows which one is in use; everything below 
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from contextlib import contextmanager
@@ -42,6 +43,11 @@ class WallClock:
 
     def start(self) -> None:
         self._t0 = time.perf_counter()
+
+    @property
+    def epoch(self) -> float:
+        """``perf_counter`` value of pipeline time 0 (the same clock in every process on Linux)."""
+        return self._t0
 
     def now(self) -> float:
         return time.perf_counter() - self._t0
@@ -95,10 +101,20 @@ class ClockMapper:
 
 @contextmanager
 def responsive_threads(interval_s: float = 2e-4) -> Iterator[None]:
-    """Lower the interpreter's thread switch interval while live threads run (default 5 ms is a tick)."""
+    """While live threads run: a short thread switch interval (the default 5 ms is a whole tick) and no
+    cyclic garbage collection (a full collection over the millions of objects torch and LeRobot bring
+    stops every thread for milliseconds; reference counting still frees everything that is not a cycle).
+    """
     previous = sys.getswitchinterval()
+    gc_was_enabled = gc.isenabled()
+    gc.collect()
+    gc.freeze()
+    gc.disable()
     sys.setswitchinterval(interval_s)
     try:
         yield
     finally:
         sys.setswitchinterval(previous)
+        gc.unfreeze()
+        if gc_was_enabled:
+            gc.enable()

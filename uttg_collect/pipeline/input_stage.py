@@ -12,7 +12,6 @@ import logging
 
 import numpy as np
 
-from uttg_collect.kinematics.errors import InvalidPoseError
 from uttg_collect.pipeline.clocks import ClockMapper
 from uttg_collect.pipeline.episode_log import EpisodeLog, InputRow
 from uttg_collect.sources.base import Sample
@@ -22,67 +21,20 @@ logger = logging.getLogger(__name__)
 SETTLE_ITERATIONS = 200
 
 
-class InputStage:
-    """Converts :class:`Sample` objects into ``(t, q)`` targets; one instance per pipeline, reset per episode."""
+class PoseSolver:
+    """One IK step per pose sample (see module docstring); the first sample of an episode settles fully."""
 
-    def __init__(
-        self,
-        action_dim: int,
-        nominal_rate: float,
-        ik: object | None = None,
-        foreign_clock: bool = False,
-    ) -> None:
-        self.action_dim = action_dim
-        self.period = 1.0 / nominal_rate
-        self.ik = ik  # a kinematics.ik.PoseIK for pose sources
-        self.mapper = ClockMapper() if foreign_clock else None
-        self.log: EpisodeLog | None = None
+    def __init__(self, ik: object, period: float) -> None:
+        self.ik = ik  # a kinematics.ik.PoseIK
+        self.period = period
         self._last_t: float | None = None
-        self.rejected = 0
 
-    def reset(self, start_action: np.ndarray, log: EpisodeLog) -> None:
-        self.log = log
+    def reset(self, start_action: np.ndarray) -> None:
         self._last_t = None
-        self.rejected = 0
-        if self.mapper is not None:
-            self.mapper.reset()
-        if self.ik is not None:
-            self.ik.reset(np.asarray(start_action, dtype=float))
+        self.ik.reset(np.asarray(start_action, dtype=float))
 
-    def process(self, sample: Sample) -> tuple[int, float, np.ndarray] | None:
-        """``(log row, stamp on the pipeline clock, joint target)``, or None when the sample is rejected."""
-        assert self.log is not None, "reset() first"
-        t = self.mapper.map(sample.t, sample.t_arrival) if self.mapper is not None else float(sample.t)
-        row = InputRow(stamp_raw=float(sample.t), stamp=t, arrival=float(sample.t_arrival), seq=sample.seq,
-                       q=None if sample.q is None else np.array(sample.q, dtype=float),
-                       poses=None if sample.poses is None else np.array(sample.poses, dtype=float),
-                       gripper=None if sample.gripper is None else np.array(sample.gripper, dtype=float))
-        try:
-            if not np.isfinite(t):
-                raise ValueError(f"time stamp {sample.t} is not finite")
-            target = self._joints(row) if sample.q is not None else self._solve(row, t)
-        except (ValueError, InvalidPoseError) as err:  # InvalidPoseError is a ValueError; named for clarity
-            row.reason = str(err)
-            self.rejected += 1
-            if self.rejected <= 5 or self.rejected % 100 == 0:
-                logger.warning("input sample %d rejected (%d so far): %s", sample.seq, self.rejected, err)
-            return self.log.add_input(row), t, None  # type: ignore[return-value]
-        row.target = target
-        return self.log.add_input(row), t, target
-
-    def _joints(self, row: InputRow) -> np.ndarray:
-        q = row.q
-        if q is None or q.shape != (self.action_dim,):
-            raise ValueError(f"joint sample has shape {None if q is None else q.shape}, expected ({self.action_dim},)")
-        if not np.all(np.isfinite(q)):
-            raise ValueError("joint sample contains NaN or inf")
-        return q.copy()
-
-    def _solve(self, row: InputRow, t: float) -> np.ndarray:
-        if self.ik is None:
-            raise ValueError("pose sample, but the pipeline has no IK for this robot")
-        poses = row.poses
-        gripper = row.gripper
+    def solve(self, poses: np.ndarray, gripper: np.ndarray | None, t: float) -> tuple[np.ndarray, float, float]:
+        """``(joint target, position error mm, rotation error deg)``; ``ValueError`` for an unusable sample."""
         if gripper is not None:
             if not np.all(np.isfinite(gripper)):
                 raise ValueError("gripper values contain NaN or inf")
@@ -97,6 +49,83 @@ class InputStage:
             dt = float(np.clip(t - self._last_t, 0.2 * self.period, 5.0 * self.period))
             result = self.ik.solve(poses, dt=dt, gripper=gripper)
         self._last_t = t
-        row.ik_pos_err_mm = result.pos_err_mm
-        row.ik_rot_err_deg = result.rot_err_deg
-        return np.asarray(result.action, dtype=float)
+        return np.asarray(result.action, dtype=float), result.pos_err_mm, result.rot_err_deg
+
+
+class InputStage:
+    """Converts :class:`Sample` objects into ``(t, q)`` targets; one instance per pipeline, reset per episode.
+
+    ``process`` does everything (simulated clock). On the wall clock the pipeline calls ``prepare`` (clock
+    mapping, validation, logging) and leaves pose samples to the planner process, which runs the same
+    :class:`PoseSolver` there (PlaCo keeps the GIL while it solves).
+    """
+
+    def __init__(
+        self,
+        action_dim: int,
+        nominal_rate: float,
+        ik: object | None = None,
+        foreign_clock: bool = False,
+    ) -> None:
+        self.action_dim = action_dim
+        self.period = 1.0 / nominal_rate
+        self.solver = PoseSolver(ik, self.period) if ik is not None else None
+        self.mapper = ClockMapper() if foreign_clock else None
+        self.log: EpisodeLog | None = None
+        self.rejected = 0
+
+    def reset(self, start_action: np.ndarray, log: EpisodeLog) -> None:
+        self.log = log
+        self.rejected = 0
+        if self.mapper is not None:
+            self.mapper.reset()
+        if self.solver is not None:
+            self.solver.reset(start_action)
+
+    def prepare(self, sample: Sample) -> tuple[int, float, InputRow]:
+        """Log the sample; joint samples get their target, pose samples are left for a solver.
+
+        A rejected sample has ``row.reason`` set (and no target).
+        """
+        assert self.log is not None, "reset() first"
+        t = self.mapper.map(sample.t, sample.t_arrival) if self.mapper is not None else float(sample.t)
+        row = InputRow(stamp_raw=float(sample.t), stamp=t, arrival=float(sample.t_arrival), seq=sample.seq,
+                       q=None if sample.q is None else np.array(sample.q, dtype=float),
+                       poses=None if sample.poses is None else np.array(sample.poses, dtype=float),
+                       gripper=None if sample.gripper is None else np.array(sample.gripper, dtype=float))
+        index = self.log.add_input(row)
+        try:
+            if not np.isfinite(t):
+                raise ValueError(f"time stamp {sample.t} is not finite")
+            if sample.q is not None:
+                row.target = self._joints(row)
+        except ValueError as err:
+            self.reject(row, err)
+        return index, t, row
+
+    def process(self, sample: Sample) -> tuple[int, float, np.ndarray | None]:
+        """``(log row, stamp on the pipeline clock, joint target or None when rejected)``."""
+        index, t, row = self.prepare(sample)
+        if row.reason is None and row.target is None:
+            try:
+                if self.solver is None:
+                    raise ValueError("pose sample, but the pipeline has no IK for this robot")
+                row.target, row.ik_pos_err_mm, row.ik_rot_err_deg = self.solver.solve(row.poses, row.gripper, t)
+            except ValueError as err:  # InvalidPoseError is a ValueError
+                self.reject(row, err)
+        return index, t, row.target
+
+    def reject(self, row: InputRow, err: BaseException | str) -> None:
+        row.reason = str(err)
+        row.target = None
+        self.rejected += 1
+        if self.rejected <= 5 or self.rejected % 100 == 0:
+            logger.warning("input sample %d rejected (%d so far): %s", row.seq, self.rejected, err)
+
+    def _joints(self, row: InputRow) -> np.ndarray:
+        q = row.q
+        if q is None or q.shape != (self.action_dim,):
+            raise ValueError(f"joint sample has shape {None if q is None else q.shape}, expected ({self.action_dim},)")
+        if not np.all(np.isfinite(q)):
+            raise ValueError("joint sample contains NaN or inf")
+        return q.copy()

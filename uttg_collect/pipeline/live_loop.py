@@ -1,35 +1,30 @@
-"""One episode on the wall clock: live input, a servo thread at the output rate, frames recorded aside.
+"""One episode on the wall clock: live input, a servo thread at the output rate, planning aside.
 
-Threads (the calling thread only waits, so signal handlers and keys stay responsive):
+- input thread: polls the source, runs the input stage (IK for poses) and pushes the joint targets to the
+  planner as they come (planning on each input, as in the paper);
+- planner process (:mod:`planner_process`): owns the follower and samples it ``command_lookahead_s`` ahead
+  of the wall clock (20 ms by default) into a shared command ring, so a slow plan never delays a tick (nor
+  holds the GIL);
+- servo thread (``uttg-servo``): at each tick ``t_k`` it sends the command of tick ``k`` (holding the last
+  one, counted, if the planner fell behind), steps the sim to ``t_k+1``, snapshots any dataset frame due,
+  publishes the scene, and lets the watchdog and the episode controller look;
+- frames: snapshots are small and queue unbounded, so no frame is dropped and slow rendering or encoding
+  never delays a tick. With a :mod:`recorder_process` as the sink they are rendered and written in that
+  process (rendering keeps the GIL for milliseconds); any other sink gets them from a frame thread
+  (:mod:`frame_pipe`).
 
-- input: polls the source, runs the input stage (IK for poses) and queues joint targets;
-- planner: pushes the queued targets into the follower (planning on each input, as in the paper; the
-  watchdog looks here) and samples it ``command_lookahead_s`` ahead of the wall clock into a command buffer
-  (the generator plans inside ``state()``);
-- servo (``uttg-servo``): at each tick ``t_k`` it sends the buffered command for ``t_k``, steps the sim to
-  ``t_k+1``, snapshots any dataset frame due and publishes the scene. Sending precomputed commands keeps
-  the send instant on the grid whatever a plan costs (a slow plan is absorbed by the buffer; if it runs
-  dry the last command is held and counted); the price is the lookahead in latency (10 ms by default);
-- frames (:mod:`frame_pipe`): renders each frame snapshot and hands it to the sink, so slow rendering or
-  encoding never delays a tick. Snapshots are small and queue unbounded: no frame is ever dropped, the
-  frame thread just catches up after the episode.
+The calling thread only waits, so signal handlers and keys stay responsive.
 """
 
 from __future__ import annotations
 
-import collections
-import contextlib
 import logging
-import queue
 import threading
 import time
 
-import numpy as np
-
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
-from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn, follower_summary
+from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn
 from uttg_collect.pipeline.episode_end import EpisodeController, EpisodeEvents, EpisodeOutcome
-from uttg_collect.pipeline.feed import push_target
 from uttg_collect.pipeline.frame_pipe import FramePipe, FrameSnapshot
 from uttg_collect.pipeline.frames import FrameSchedule, FrameSink
 from uttg_collect.pipeline.rig import Rig
@@ -39,6 +34,38 @@ from uttg_collect.pipeline.watchdog import InputWatchdog
 from uttg_collect.sources.base import EpisodeContext
 
 logger = logging.getLogger(__name__)
+
+ACCEPTED = ("accepted", "clipped")
+
+
+class _ProcessPipe:
+    """Frames through a :class:`~uttg_collect.pipeline.recorder_process.RecorderProcess` (render + write there)."""
+
+    def __init__(self, recorder, on_frame) -> None:
+        self.recorder, self.on_frame, self.frames = recorder, on_frame, 0
+
+    @property
+    def error(self) -> BaseException | None:
+        return self.recorder.error
+
+    def put(self, snapshot: FrameSnapshot) -> None:
+        self.recorder.put(snapshot)
+        self.frames = snapshot.index + 1
+        if self.on_frame is not None:
+            self.on_frame(snapshot.index, snapshot.t)
+
+    def close(self) -> None:
+        self.frames = self.recorder.flush()
+        if self.recorder.error is not None:
+            raise self.recorder.error
+
+
+def frame_pipe(rig: Rig, sink, on_frame, maxsize: int = 0):
+    """Where snapshots go: a recorder process renders and writes them itself; any other sink gets frames
+    rendered on a thread of this process (:class:`FramePipe`)."""
+    if hasattr(sink, "put") and hasattr(sink, "flush"):
+        return _ProcessPipe(sink, on_frame)
+    return FramePipe(rig.env.model, rig.cameras, rig.render_config, sink, on_frame, maxsize=maxsize)
 
 
 class _Worker(threading.Thread):
@@ -68,10 +95,9 @@ def run_episode_live(
     """Run one episode in real time (see module docstring)."""
     env, source, stage = rig.env, rig.source, rig.input_stage
     clock = clock or WallClock()
+    planner = rig.planner_process()
     obs = reset_scene(rig, spec)
     scene = env.scene_state()
-    follower = rig.new_follower()
-    follower.reset(0.0, obs.qpos)
     log = new_log(rig)
     stage.reset(obs.qpos, log)
     view = SnapshotSceneView(rig.fk_action)
@@ -79,56 +105,49 @@ def run_episode_live(
     dt = 1.0 / rig.config.output_rate
     controller = EpisodeController(spec.time_limit_s, dt, events, tail_s=rig.config.tail_s)
     watchdog = InputWatchdog(rig.config.watchdog_s)
-    inbox: queue.SimpleQueue = queue.SimpleQueue()
     stop = threading.Event()
     state: dict = {"outcome": None}
+    counters = {"command_underruns": 0, "stale_inputs": 0}
 
     def input_loop() -> None:
         while not stop.is_set():
-            samples = source.poll(clock.now())
+            now = clock.now()
+            samples = source.poll(now)
             for sample in samples:
-                converted = stage.process(sample)
-                if converted[2] is not None:
-                    inbox.put(converted)
+                if sample.t_arrival > now + 1e-3:  # stamped on the previous episode's clock: stale
+                    counters["stale_inputs"] += 1
+                    continue
+                index, stamp, row = stage.prepare(sample)
+                if row.reason is not None or not controller.feeding:
+                    continue
+                if row.target is not None:
+                    planner.push(index, stamp, row.target)
+                else:  # a pose sample: IK in the planner process
+                    planner.push_pose(index, stamp, row.poses, row.gripper)
             if not samples:
                 source.wait(0.002)
 
-    lookahead = max(1, int(round(rig.config.command_lookahead_s / dt)))
-    planned: collections.deque[tuple[int, np.ndarray]] = collections.deque()
-    counters = {"command_underruns": 0}
-
-    def planner_loop() -> None:
-        k, was_stalled = 0, False
-        while not stop.is_set():
-            horizon = int(clock.now() / dt) + lookahead
-            while k <= horizon and not stop.is_set():
-                while True:
-                    try:
-                        row, stamp, target = inbox.get_nowait()
-                    except queue.Empty:
-                        break
-                    if controller.feeding:
-                        push_target(follower, log, watchdog, clock.now(), row, stamp, target)
-                stalled = controller.feeding and watchdog.stalled(clock.now())
-                if stalled and not was_stalled:
-                    logger.warning("no input for %.2f s: the command comes to rest until input resumes",
-                                   watchdog.timeout_s)
-                was_stalled = stalled
-                planned.append((k, follower.state(k * dt)[0]))
-                k += 1
-            clock.sleep_until((k - lookahead) * dt, spin=False)
+    def record_pushes(results: list[tuple], now: float) -> None:
+        for index, status, target, pos_err, rot_err, reason in results:
+            row = log.inputs[index]
+            if target is not None:
+                row.target, row.ik_pos_err_mm, row.ik_rot_err_deg = target, pos_err, rot_err
+            if reason is not None:
+                stage.reject(row, reason)
+            log.set_status(index, status)
+            if status in ACCEPTED:
+                watchdog.feed(now)
 
     def servo_loop() -> None:
         frames = FrameSchedule(rig.config.fps)
-        q = obs.qpos.copy()  # at rest where the follower was reset; the planner's tick 0 is the same
-        k = 0
+        q = obs.qpos.copy()  # at rest where the follower was reset: what tick 0 commands anyway
+        k, was_stalled = 0, False
         while True:
             t = k * dt
             late = clock.sleep_until(t)
-            while planned and planned[0][0] < k:
-                planned.popleft()
-            if planned and planned[0][0] == k:
-                q = planned.popleft()[1]
+            planned = planner.command(k)
+            if planned is not None:
+                q = planned
             elif k > 0:
                 counters["command_underruns"] += 1  # the planner fell behind: hold the last command
             env.set_command(q)
@@ -142,8 +161,13 @@ def run_episode_live(
                 log.frame_t.append(tf)
             status = env.advance_to(t_next)
             view.publish(t_next, env.observe(render=False).qpos, env.object_state())
-            failure = (source.failure() or _thread_failure(inputs, "input") or _thread_failure(planner, "planner")
-                       or _pipe_failure(pipe))
+            record_pushes(planner.results(), t_next)
+            stalled = controller.feeding and watchdog.stalled(t_next)
+            if stalled and not was_stalled:
+                logger.warning("no input for %.2f s: the command comes to rest until input resumes", watchdog.timeout_s)
+            was_stalled = stalled
+            failure = (source.failure() or _thread_failure(inputs, "input") or _pipe_failure(pipe)
+                       or _planner_failure(planner))
             outcome = controller.step(t_next, q, source.finished(), failure, status.reason if status.done else None)
             if outcome is not None:
                 state["outcome"] = outcome
@@ -151,16 +175,15 @@ def run_episode_live(
             k += 1
 
     inputs = _Worker("uttg-input", input_loop)
-    planner = _Worker("uttg-planner", planner_loop)
     servo = _Worker("uttg-servo", servo_loop)
-    source.start_episode(EpisodeContext(spec.index, spec.seed, view, scene))
     on_frame = None if progress is None else (lambda n, t: progress(n, t, env.success))
     started = time.perf_counter()
     with responsive_threads():
-        pipe = FramePipe(env.model, rig.cameras, rig.render_config, sink, on_frame, maxsize=0)
-        clock.start()
+        pipe = frame_pipe(rig, sink, on_frame)
+        clock.start()  # before the source drops what arrived meanwhile: later arrivals carry this epoch
+        source.start_episode(EpisodeContext(spec.index, spec.seed, view, scene))
+        planner.start_episode(obs.qpos, clock.epoch)
         inputs.start()
-        planner.start()
         servo.start()
         try:
             while servo.is_alive():
@@ -171,15 +194,18 @@ def run_episode_live(
                 (events or controller.events).request("interrupt")
                 servo.join()
             inputs.join(timeout=2.0)
-            planner.join(timeout=2.0)
             source.stop_episode()
-            with contextlib.suppress(BaseException):
+            pipe_error = None
+            try:
                 pipe.close()
-    for worker in (servo, planner):
-        if worker.error is not None:
-            raise worker.error
-    if pipe.error is not None:
-        raise pipe.error
+            except BaseException as err:  # noqa: BLE001 - raised below, after the planner is told
+                pipe_error = err
+    follower_stats, late_results = planner.end_episode()
+    record_pushes(late_results, env.time)
+    if servo.error is not None:
+        raise servo.error
+    if pipe_error is not None:
+        raise pipe_error
     outcome: EpisodeOutcome = state["outcome"]
     status = env.status()
     wall = time.perf_counter() - started
@@ -187,7 +213,7 @@ def run_episode_live(
         index=spec.index, seed=spec.seed, clock="wall", reason=outcome.reason, discard=outcome.discard,
         stop_session=outcome.stop_session, frames=pipe.frames, sim_s=env.time, wall_s=wall,
         success=status.success, max_reward=status.max_reward, scene=scene, log=log,
-        follower_stats=follower_summary(follower), source_stats=dict(source.stats),
+        follower_stats=follower_stats, source_stats=dict(source.stats),
         counters={"input_rejected": stage.rejected, "watchdog_stalls": watchdog.stalls,
                   "clipped_commands": status.clipped_commands, **counters},
     )
@@ -196,6 +222,14 @@ def run_episode_live(
 def _pipe_failure(pipe: FramePipe) -> str | None:
     if pipe.error is not None:
         return f"recording frames failed: {type(pipe.error).__name__}: {pipe.error}"
+    return None
+
+
+def _planner_failure(planner) -> str | None:
+    if planner.error is not None:
+        return f"planner failed: {planner.error}"
+    if not planner.alive:
+        return "the planner process exited"
     return None
 
 

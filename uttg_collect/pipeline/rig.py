@@ -40,7 +40,7 @@ class RigConfig:
     watchdog_s: float = 0.5
     tail_s: float = 0.5
     #: wall clock: how far ahead of each tick its command is computed (absorbs slow plans) [s]
-    command_lookahead_s: float = 0.01
+    command_lookahead_s: float = 0.02
     #: PlaCo posture-task weight toward home for pose inputs: keeps a 6-DoF wrist from flipping its roll
     #: joints by ~pi when the path crosses the wrist singularity (costs < 1 mm of pose error near home)
     ik_posture_weight: float | None = 1e-4
@@ -115,6 +115,7 @@ class Rig:
             self.ik = PoseIK(self.robot, dt=1.0 / source.nominal_rate, posture_weight=config.ik_posture_weight)
         self.input_stage = InputStage(self.robot.action_dim, source.nominal_rate, self.ik, source.foreign_clock)
         self._opened = False
+        self._planner = None
 
     @property
     def cameras(self) -> tuple[str, ...]:
@@ -141,6 +142,20 @@ class Rig:
     def fk_action(self, action: np.ndarray) -> np.ndarray:
         return self.fk.from_action(action)
 
+    def planner_process(self):
+        """The session's planner process for the wall clock (started on first use, see ``planner_process``)."""
+        if self._planner is None or not self._planner.alive:
+            from uttg_collect.pipeline.planner_process import PlannerProcess
+
+            lookahead = max(1, int(round(self.config.command_lookahead_s * self.config.output_rate)))
+            ik = None
+            if self.ik is not None:
+                ik = {"robot": self.config.robot, "posture_weight": self.config.ik_posture_weight}
+            self._planner = PlannerProcess(self.config.method, self.planning_limits, self.groups,
+                                           self.source.nominal_rate, self.config.output_rate,
+                                           self.robot.action_dim, lookahead, ik=ik)
+        return self._planner
+
     def new_follower(self) -> Follower:
         return self._make_follower(self.config.method, self.planning_limits, self.source.nominal_rate,
                                    self.config.output_rate, groups=self.groups)
@@ -164,5 +179,8 @@ class Rig:
         try:
             if self._opened:
                 self.source.close()
+            if self._planner is not None:
+                self._planner.close()
+                self._planner = None
         finally:
             self.env.close()

@@ -91,6 +91,8 @@ class RecordingSession:
         self.clock = clock or make_clock(settings.clock)
         if not rig.source_opened:
             rig.open_source(self.clock.now)
+        if settings.clock == "wall":
+            rig.planner_process()  # its start-up (~1 s) happens before the first episode, not in it
 
     def _run_one(self, spec: EpisodeSpec, sink: FrameSink | None, progress) -> EpisodeResult:
         if self.settings.clock == "wall":
@@ -106,7 +108,7 @@ class RecordingSession:
 
         summary = SessionSummary()
         sinks = [s for s in (self.recorder, self.display) if s is not None]
-        sink = _Tee(sinks) if sinks else None
+        sink = _Tee(sinks) if len(sinks) > 1 else (sinks[0] if sinks else None)
         retries = 0
         fps = self.rig.config.fps
         while len(summary.saved) < self.settings.num_episodes:

@@ -1,0 +1,224 @@
+"""The follower (and the IK of pose samples) in a child process on the wall clock, so planning never holds
+the servo thread's GIL.
+
+Why a process: a UTTG re-plan spends milliseconds inside numerical code that keeps the GIL, and so does a
+PlaCo IK solve; in a thread of the servo's process that delays the servo's wake-ups by as much (measured:
+p99 3 ms at 200 Hz, vs 0.1 ms without). Here the child owns the follower: targets (or pose samples, solved by
+the same :class:`~uttg_collect.pipeline.input_stage.PoseSolver`) arrive through a queue, what happened to each
+goes back (``results``), and the child samples ``state()`` ``lookahead`` ticks ahead of the wall clock into a
+shared-memory ring that the servo thread reads without locks (``command(k)``). Both processes read the same
+monotonic clock (``time.perf_counter`` is system-wide on Linux). One child serves a whole session; scripts
+that use the wall clock need the usual ``if __name__ == "__main__":`` guard (the child is spawned).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import multiprocessing as mp
+import os
+import queue
+import signal
+import time
+from collections.abc import Sequence
+from multiprocessing import shared_memory
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+SLOTS = 1024
+#: scheduling niceness of the planner process
+NICE = 5
+
+
+class PlannerProcessError(RuntimeError):
+    """The planner process died or did not answer; the message says what it reported."""
+
+
+def _ring(shm: shared_memory.SharedMemory, width: int) -> np.ndarray:
+    return np.ndarray((SLOTS, width + 1), dtype=np.float64, buffer=shm.buf)
+
+
+def _make_solver(ik: dict | None, rate_in: float):
+    if ik is None:
+        return None
+    from uttg_collect.kinematics import load_robot
+    from uttg_collect.kinematics.ik import PoseIK
+    from uttg_collect.pipeline.input_stage import PoseSolver
+
+    return PoseSolver(PoseIK(load_robot(ik["robot"]), dt=1.0 / rate_in, posture_weight=ik.get("posture_weight")),
+                      1.0 / rate_in)
+
+
+def _planner_main(shm_name: str, width: int, spec: str, limits, groups, rate_in: float, rate_out: float,
+                  lookahead: int, ik: dict | None, inbox, outbox) -> None:
+    """Child entry point (see module docstring)."""
+    from uttg_collect.methods import make_follower
+    from uttg_collect.pipeline.episode import follower_summary
+    from uttg_collect.trajectory.follower import InvalidTargetError
+
+    solver = _make_solver(ik, rate_in)
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when to stop (it sends "quit")
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    with contextlib.suppress(OSError):
+        os.nice(NICE)  # its lookahead absorbs delays; the servo thread must win the CPU when it wakes
+    shm = shared_memory.SharedMemory(name=shm_name)
+    ring = _ring(shm, width)
+    dt = 1.0 / rate_out
+    follower, epoch, k = None, 0.0, 0
+    parent = os.getppid()
+    outbox.put(("ready",))
+    try:
+        while True:
+            timeout = 1.0  # idle: look for a dead parent (SIGKILL) once a second
+            if os.getppid() != parent:
+                return
+            if follower is not None:
+                horizon = int((time.perf_counter() - epoch) / dt) + lookahead
+                while k <= horizon:
+                    q = follower.state(k * dt)[0]
+                    ring[k % SLOTS, 1:] = q
+                    ring[k % SLOTS, 0] = k  # written last: the slot is complete once its index matches
+                    k += 1
+                timeout = max(0.0, epoch + (k - lookahead) * dt - time.perf_counter())
+            try:
+                msg = inbox.get(timeout=timeout)
+            except queue.Empty:
+                continue
+            kind = msg[0]
+            if kind in ("push", "pose") and follower is not None:
+                row, stamp = msg[1], msg[2]
+                errors, reason = (float("nan"), float("nan")), None
+                try:
+                    if kind == "pose":
+                        if solver is None:
+                            raise ValueError("pose sample, but the planner has no IK for this robot")
+                        target, *errors = solver.solve(msg[3], msg[4], stamp)
+                    else:
+                        target = msg[3]
+                    status = follower.push(stamp, target).value
+                except (ValueError, InvalidTargetError) as err:  # a bad pose (InvalidPoseError) or target
+                    target, status, reason = None, "invalid", str(err)
+                outbox.put(("push", row, status, target if kind == "pose" else None, *errors, reason))
+            elif kind == "start":
+                _, q0, epoch = msg
+                follower = make_follower(spec, limits, rate_in, rate_out, groups=groups)
+                follower.reset(0.0, np.asarray(q0, dtype=float))
+                if solver is not None:
+                    solver.reset(q0)
+                k = 0
+            elif kind == "end":
+                outbox.put(("ended", follower_summary(follower) if follower is not None else {}))
+                follower = None
+            elif kind == "quit":
+                return
+    except BaseException as err:  # noqa: BLE001 - reported to the parent, which ends the episode
+        outbox.put(("error", f"{type(err).__name__}: {err}"))
+    finally:
+        del ring
+        shm.close()
+
+
+class PlannerProcess:
+    """Parent side: ``start_episode``, ``push``, ``command(k)``, ``results``, ``end_episode``, ``close``."""
+
+    def __init__(self, spec: str, limits, groups: Sequence[Sequence[int]] | None, rate_in: float, rate_out: float,
+                 width: int, lookahead: int, ik: dict | None = None) -> None:
+        """``ik``: ``{"robot": name or path, "posture_weight": w}`` to solve pose samples here (``push_pose``)."""
+        ctx = mp.get_context("spawn")  # never fork a process that holds GL contexts and threads
+        self.width = width
+        self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * (width + 1) * 8)
+        self._ring = _ring(self._shm, width)
+        self._ring[:, 0] = -1
+        self._inbox, self._outbox = ctx.Queue(), ctx.Queue()
+        groups = None if groups is None else tuple(tuple(g) for g in groups)
+        self._proc = ctx.Process(target=_planner_main, name="uttg-planner", daemon=True,
+                                 args=(self._shm.name, width, spec, limits, groups, rate_in, rate_out, lookahead,
+                                       ik, self._inbox, self._outbox))
+        self._proc.start()
+        self.error: str | None = None
+        self._expect("ready", timeout=60.0)
+
+    def _expect(self, kind: str, timeout: float) -> tuple:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                msg = self._outbox.get(timeout=max(0.01, deadline - time.monotonic()))
+            except queue.Empty as err:
+                raise PlannerProcessError(f"the planner process did not answer {kind!r} within {timeout:g} s "
+                                          f"(alive: {self._proc.is_alive()})") from err
+            if msg[0] == "error":
+                raise PlannerProcessError(f"the planner process failed: {msg[1]}")
+            if msg[0] == kind:
+                return msg
+
+    def start_episode(self, q0: np.ndarray, epoch: float) -> None:
+        """Reset the follower at ``q0``; tick ``k`` is due at ``epoch + k / rate_out`` (``perf_counter``)."""
+        self._ring[:, 0] = -1
+        self._inbox.put(("start", np.asarray(q0, dtype=float), float(epoch)))
+
+    def push(self, row: int, stamp: float, target: np.ndarray) -> None:
+        self._inbox.put(("push", row, float(stamp), np.asarray(target, dtype=float)))
+
+    def push_pose(self, row: int, stamp: float, poses: np.ndarray, gripper: np.ndarray | None) -> None:
+        """A pose sample: IK here in the child, then ``push``."""
+        self._inbox.put(("pose", row, float(stamp), np.asarray(poses, dtype=float),
+                         None if gripper is None else np.asarray(gripper, dtype=float)))
+
+    def command(self, k: int) -> np.ndarray | None:
+        """The command of tick ``k`` if the planner has written it (never blocks)."""
+        slot = self._ring[k % SLOTS]
+        if slot[0] != k:
+            return None
+        q = slot[1:].copy()
+        return q if slot[0] == k else None
+
+    def results(self) -> list[tuple]:
+        """``(row, status, target, ik pos err mm, ik rot err deg, reason)`` of the pushes handled since the
+        last call (``target`` only for pose samples, ``reason`` only for invalid ones)."""
+        out = []
+        while True:
+            try:
+                msg = self._outbox.get_nowait()
+            except queue.Empty:
+                return out
+            if msg[0] == "push":
+                out.append(msg[1:])
+            elif msg[0] == "error":
+                self.error = msg[1]
+
+    def end_episode(self, timeout: float = 30.0) -> tuple[dict, list[tuple]]:
+        """Stop sampling; returns the follower's counters and the push results still in flight."""
+        self._inbox.put(("end",))
+        late: list[tuple] = []
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                msg = self._outbox.get(timeout=max(0.01, deadline - time.monotonic()))
+            except queue.Empty as err:
+                raise PlannerProcessError("the planner process did not end the episode") from err
+            if msg[0] == "push":
+                late.append(msg[1:])
+            elif msg[0] == "error":
+                raise PlannerProcessError(f"the planner process failed: {msg[1]}")
+            elif msg[0] == "ended":
+                return msg[1], late
+
+    @property
+    def alive(self) -> bool:
+        return self._proc.is_alive()
+
+    def close(self) -> None:
+        try:
+            if self._proc.is_alive():
+                self._inbox.put(("quit",))
+                self._proc.join(timeout=5.0)
+            if self._proc.is_alive():
+                self._proc.terminate()
+                self._proc.join(timeout=2.0)
+        finally:
+            del self._ring
+            self._shm.close()
+            self._shm.unlink()
