@@ -77,6 +77,8 @@ def test_record_writes_a_dataset_lerobot_loads(tmp_path, capsys) -> None:
     record = load_episode_record(root, 1)
     assert record.meta["mode"] == "smooth" and record.meta["method"] == "uttg-smooth"
     assert record.meta["rates"]["dataset_fps"] == 50 and record.meta["scene"]["seed"] == 1
+    assert record.meta["software"]["packages"]["lerobot"] == "0.6.1" and record.meta["software"]["uttg_collect"]
+    assert sorted(j for group in record.meta["actuator_groups"] for j in group) == list(range(14))
     assert record.arrays["input_pose"].shape[1:] == (2, 4, 4) and len(record.arrays["frame_t"]) == 100
 
 

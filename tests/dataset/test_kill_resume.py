@@ -8,6 +8,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from tests.dataset.conftest import load
 from uttg_collect.dataset.episode_store import read_commit
 from uttg_collect.dataset.recovery import repair
@@ -16,11 +18,12 @@ ARGS = ["--dataset.episode_time_s", "1.5", "--dataset.fps", "10", "--sim.width",
         "--progress", "false", "--dataset.repo_id", "local/test_ds"]
 
 
-def test_sigkill_mid_recording_then_load_and_resume(tmp_path) -> None:
+@pytest.mark.parametrize("clock", ["sim", "wall"])  # wall: the dataset is written by the recorder process
+def test_sigkill_mid_recording_then_load_and_resume(tmp_path, clock: str) -> None:
     root = tmp_path / "ds"
     env = {**os.environ, "HF_HUB_OFFLINE": "1"}
     cmd = [sys.executable, "-m", "uttg_collect.cli.record", "--dataset.root", str(root),
-           "--dataset.num_episodes", "50", *ARGS]
+           "--dataset.num_episodes", "50", "--clock", clock, *ARGS]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 180
@@ -47,7 +50,8 @@ def test_sigkill_mid_recording_then_load_and_resume(tmp_path) -> None:
 
     from uttg_collect.cli.record import main
 
-    code = main(["--resume", "true", "--dataset.root", str(root), "--dataset.num_episodes", "1", *ARGS])
+    code = main(["--resume", "true", "--dataset.root", str(root), "--dataset.num_episodes", "1", "--clock", clock,
+                 *ARGS])
     assert code == 0
     ds = load(root)
     assert ds.num_episodes == committed + 1

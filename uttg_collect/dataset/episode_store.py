@@ -16,6 +16,8 @@ Layout of a dataset root (LeRobot v3 files untouched; ours under ``meta/uttg/``)
 ``env``, ``mode``, ``predict``, ``method`` (the ``uttg_collect.methods`` spec), ``clock`` ("sim"/"wall"),
 ``rates`` {input_hz (nominal), input_measured_hz, output_hz, dataset_fps}, ``limits`` {names, lower, upper,
 velocity, acceleration, jerk} (the robot's, before the gripper planning margin), ``gripper_margin``,
+``actuator_groups`` (action indices planned together), ``software`` {uttg_collect, git_commit, git_dirty,
+packages} (see :mod:`uttg_collect.provenance`),
 ``scene`` (initial scene state: task, seed, object poses x y z qw qx qy qz — pass them to ``env.reset``),
 ``source`` (type and settings), ``outcome`` {success, max_reward, reason, frames, duration_s},
 ``metrics`` {mav, jerk_rms, latency_ms, tracking_error_mrad, max_error_mrad, limit_violations, ...},

@@ -26,6 +26,8 @@ def episode_meta(rig: Rig, result: EpisodeResult, task: str, labels: dict[str, A
         "rates": rates,
         "limits": described["limits"],
         "gripper_margin": rig.config.gripper_margin,
+        "actuator_groups": described["actuator_groups"],
+        "software": described["software"],
         "cameras": described["cameras"],
         "image_size": described["image_size"],
         "scene": result.scene,

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uttg_collect.provenance import software
 from uttg_collect.sources.base import Source, SourceContext
 from uttg_collect.trajectory.follower import Follower
 from uttg_collect.trajectory.limits import JointLimits
@@ -173,6 +174,8 @@ class Rig:
                        "jerk": lim.jerk.tolist()},
             "cameras": list(self.cameras),
             "image_size": [self.config.height, self.config.width],
+            "actuator_groups": None if self.groups is None else [list(map(int, g)) for g in self.groups],
+            "software": software(),
         }
 
     def close(self) -> None:

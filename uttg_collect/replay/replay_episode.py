@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from uttg_collect.provenance import generator_changed
 from uttg_collect.replay.dataset import RecordedDataset
 from uttg_collect.replay.deviation import trajectory_deviation
 from uttg_collect.replay.frame_collector import FrameCollector
@@ -127,6 +128,10 @@ def replay_episode(dataset: RecordedDataset, index: int, options: ReplayOptions)
             from uttg_collect.replay.rerun import RerunSettings, rerun_input
 
             method = options.method or record.method
+            changed = generator_changed(record.meta.get("software"))
+            if changed and not options.method:
+                logger.warning("episode %d: re-running its input with %s, but the generator may have changed: %s",
+                               index, method, changed)
             if not method:
                 raise ValueError(f"episode {index}: the record names no method; pass --method")
             settings = RerunSettings(method=method, rate_in=options.rate_in, rate_out=rate_out, fps=fps,
