@@ -16,6 +16,8 @@ Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizo
 ``weight``      data weight of the predicted point
 ``q``           predictor process noise q_c; ``sigma_mrad`` its measurement noise; ``model`` cv|ca
 ``jerk``        1/0: include jerk in time scaling (default 1)
+``reach``       rapid mode: pull knot targets back to this fraction of what the limits can reach in time
+``jump``        a target farther than this many input periods at full speed gets a stop-and-go quintic
 =============== ============================================================================
 """
 
@@ -38,20 +40,24 @@ class UnknownMethodError(ValueError):
 
 #: Tuned operating points (see README "Benchmarks"): name -> (base method, parameters).
 PRESETS: dict[str, tuple[str, dict[str, str]]] = {
-    # Knots on a grid 1.5 input periods after each sample, one predicted point, strong smoothing.
+    # Smoothness first: knots on a grid 1.5 input periods after each sample, one predicted point, strong
+    # smoothing. A causal linear method cannot reach MAV 0.6x linear at <= linear's latency on human
+    # recordings (scripts/study_causal_bound.py), so this point trades latency for smoothness.
     "uttg-smooth": (
         "uttg-rapid+kf",
-        {"grid_periods": "1.5", "horizon_periods": "0", "points": "1", "mu": "0.5", "q": "2", "tick": "0"},
+        {"grid_periods": "1.5", "horizon_periods": "0", "points": "1", "mu": "0.5", "q": "2", "tick": "0",
+         "jump": "25", "reach": "0.9"},
     ),
-    # Knots one input period after each sample, led by the predictor by the same amount, light smoothing.
+    # Latency first: knots half an input period after each sample, led by the predictor by one period.
     "uttg-fast": (
         "uttg-rapid+kf",
-        {"grid_periods": "1", "horizon_periods": "1", "points": "1", "mu": "0.8", "q": "5", "tick": "0"},
+        {"grid_periods": "0.5", "horizon_periods": "1", "points": "2", "mu": "0.5", "q": "5", "tick": "0",
+         "jump": "25", "reach": "0.9"},
     ),
 }
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")
-_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods"}
+_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods", "jump", "reach"}
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
 
 
@@ -146,6 +152,10 @@ def make_follower(
         updates["prediction_points"] = int(numeric["points"])
     if "jerk" in numeric:
         updates["use_jerk"] = bool(numeric["jerk"])
+    if "reach" in numeric:
+        updates["reach_fraction"] = numeric["reach"]
+    if "jump" in numeric:
+        updates["jump_periods"] = numeric["jump"]
     try:
         config = replace(config, **updates)
     except ValueError as err:

@@ -123,3 +123,25 @@ def test_method_names_and_parameters():
         make_follower("linear:mu=0.3", JointLimits.unlimited(1), 30, 200)
     with pytest.raises(UnknownMethodError, match="not a number"):
         make_follower("uttg-rapid:mu=abc", JointLimits.unlimited(1), 30, 200)
+
+
+def test_reach_fraction_keeps_a_too_fast_operator_pursued_at_the_limit():
+    """An operator faster than the velocity limit: with reachable knots the output runs near the limit
+    (the whole plan is not stretched), and the output stays feasible and C2."""
+    lim = bounded_limits()
+    v = 3.0 * float(lim.velocity.max())
+    t = np.arange(0.0, 1.0, 1 / 30.0)
+    events = [(float(ti), np.full(3, min(v * ti, 1.2))) for ti in t]
+    speeds = {}
+    for reach in (None, 0.9):
+        spec = "uttg-rapid:tick=0:jump=1000" + ("" if reach is None else f":reach={reach}")
+        follower = make_follower(spec, lim, 30.0, 200.0)
+        follower.reset(0.0, events[0][1])
+        times, states = drive(follower, events, 2.5)
+        assert_feasible_and_c2(states, 1e-3, lim)
+        speeds[reach] = np.abs(states[:, 1]).max() / lim.velocity.max()
+    assert speeds[0.9] >= speeds[None] - 1e-9
+    assert speeds[0.9] > 0.8
+    assert np.allclose(states[-1, 0], 1.2, atol=0.05)  # the pulled-back chase still arrives
+    with pytest.raises(UnknownMethodError, match="reach_fraction"):
+        make_follower("uttg-rapid:reach=1.5", lim, 30, 200)

@@ -77,6 +77,10 @@ class GeneratorConfig:
     stale_periods: float = 2.0  # no prediction once the newest input is this many periods old
     use_jerk: bool = True
     jump_periods: float = 4.0  # a target farther than this many input periods at full speed gets a PTP move
+    # rapid mode: knot targets farther than this fraction of what the limits let the robot cover by the
+    # knot's time are pulled back into reach (None = off). Keeps the pursuit of a too-fast operator at the
+    # limit instead of letting time scaling stretch (slow down) the whole plan.
+    reach_fraction: float | None = None
 
     def __post_init__(self) -> None:
         if not self.input_period > 0 or not self.output_period > 0:
@@ -85,6 +89,8 @@ class GeneratorConfig:
             raise ValueError("lookahead and max_queue must be >= 1")
         if not self.prediction_weight > 0 or not self.inserted_weight > 0:
             raise ValueError("prediction_weight and inserted_weight must be > 0")
+        if self.reach_fraction is not None and not 0 < self.reach_fraction <= 1:
+            raise ValueError("reach_fraction must be in (0, 1]")
 
     @property
     def smoothing_mu(self) -> float:
@@ -251,7 +257,10 @@ class OnlineGenerator(Follower):
             grid = self._newest[0] + cfg.grid_latency + cfg.spacing * np.arange(0, cfg.prediction_points + 2)
             grid = grid[grid - t >= cfg.output_period][: cfg.prediction_points + 1]
             if len(grid) == 0:
-                return
+                if cfg.reach_fraction is None or self._reached(newest):
+                    return
+                # The grid has passed but a pulled-back plan stopped short: chase on a receding horizon.
+                grid = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
             times = grid
         else:
             times = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
@@ -271,7 +280,42 @@ class OnlineGenerator(Follower):
         if self._is_jump(q, newest):
             self._move_to(t, q, qd, qdd, newest)
             return
+        if cfg.reach_fraction is not None:
+            reachable = self._within_reach(q, qd, times - t, targets, cfg.reach_fraction)
+            # A pulled-back plan stops short of the target: keep re-planning (every output period) until
+            # the real targets are within reach again, even if no new input arrives.
+            self._fresh = self._fresh or not np.array_equal(reachable, targets)
+            targets = reachable
         self._solve(PlanRequest(t, q, qd, qdd, times, targets, weights))
+
+    def _reached(self, target: np.ndarray) -> bool:
+        """The running plan already ends at ``target`` (nothing left to chase)."""
+        end = self._plan.state(self._plan.end_time)[0]
+        return bool(np.allclose(end, target, rtol=0.0, atol=1e-9))
+
+    def _within_reach(
+        self, q: np.ndarray, qd: np.ndarray, horizon: np.ndarray, targets: np.ndarray, fraction: float
+    ) -> np.ndarray:
+        """Clamp each knot target to ``fraction`` of the displacement reachable by its time.
+
+        Reachable = accelerate at the acceleration limit from the current velocity up to the velocity limit
+        (per direction). A spline through reachable knots needs little time scaling, so its first segment
+        runs near the limits; the unclamped newest target returns at the next re-plan.
+        """
+        lim = self.limits
+        tau = horizon[:, None]
+
+        def reach(v0: np.ndarray) -> np.ndarray:
+            v0 = np.minimum(v0, lim.velocity)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                t_acc = np.clip((lim.velocity - v0) / lim.acceleration, 0.0, None)
+                t_a = np.minimum(tau, t_acc)
+                d = v0 * t_a + 0.5 * lim.acceleration * t_a**2 + lim.velocity * (tau - t_a)
+            return np.where(np.isfinite(d), d, np.inf)
+
+        up = q + fraction * reach(qd)
+        down = q - fraction * reach(-qd)
+        return np.clip(targets, down, up)
 
     # -- shared -----------------------------------------------------------------------------------
     def _prediction(self, now: float, at: float) -> np.ndarray | None:
