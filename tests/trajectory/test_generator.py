@@ -145,3 +145,27 @@ def test_reach_fraction_keeps_a_too_fast_operator_pursued_at_the_limit():
     assert np.allclose(states[-1, 0], 1.2, atol=0.05)  # the pulled-back chase still arrives
     with pytest.raises(UnknownMethodError, match="reach_fraction"):
         make_follower("uttg-rapid:reach=1.5", lim, 30, 200)
+
+
+def _lag_under_delay(method: str, delay: float, v: float = 0.5, rate_in: float = 25.0, t_end: float = 4.0) -> float:
+    """Mean lag [s] behind a ramp whose samples arrive ``delay`` after their stamps."""
+    follower = make_follower(method, JointLimits.unlimited(1), rate_in, 200.0)
+    follower.reset(0.0, np.zeros(1))
+    events = ramp(rate_in, t_end, v)
+    times = np.arange(0.0, t_end, 1.0 / 200.0)
+    out, k = np.empty(len(times)), 0
+    for n, t in enumerate(times):
+        while k < len(events) and events[k][0] + delay <= t + 1e-12:
+            follower.push(*events[k])
+            k += 1
+        out[n] = follower.state(t)[0][0]
+    window = (times > 2.0) & (times < t_end - 0.3)
+    return float(np.mean(v * times[window] - out[window]) / v)
+
+
+def test_grid_predictor_compensates_a_constant_transport_delay():
+    """Grid knots are anchored at the arrival: on a ramp a CV predictor removes the whole delay, and the plain
+    variant lags by exactly the delay more (the plan's horizon, hence its shape, does not depend on it)."""
+    plain, predicted = "uttg-rapid:grid_periods=1.5:points=1:tick=0", "uttg-smooth"
+    for method, extra in ((plain, 0.08), (predicted, 0.0)):
+        assert _lag_under_delay(method, 0.08) - _lag_under_delay(method, 0.0) == pytest.approx(extra, abs=3e-3)

@@ -252,9 +252,13 @@ class OnlineGenerator(Follower):
         self._last_plan_t = t
         newest = self._newest[1]
         if cfg.grid_latency is not None:
-            # Knots on a grid anchored at the newest sample: between samples every re-plan sees the same
-            # knots, so it nearly continues the previous plan instead of re-deciding it.
-            grid = self._newest[0] + cfg.grid_latency + cfg.spacing * np.arange(0, cfg.prediction_points + 2)
+            # Knots on a grid anchored at the newest sample's arrival: between samples every re-plan sees the
+            # same knots, so it nearly continues the previous plan instead of re-deciding it. Anchoring at the
+            # arrival rather than the stamp keeps the plan's horizon whatever the transport delay; each knot's
+            # target is still the operator at (knot - grid_latency) in the stamps' time, so a predictor
+            # extrapolates across the delay and the hold-the-newest variant simply lags by it.
+            anchor = self._newest_arrival
+            grid = anchor + cfg.grid_latency + cfg.spacing * np.arange(0, cfg.prediction_points + 2)
             grid = grid[grid - t >= cfg.output_period][: cfg.prediction_points + 1]
             if len(grid) == 0:
                 if cfg.reach_fraction is None or self._reached(newest):
