@@ -126,6 +126,7 @@ class OnlineGenerator(Follower):
         self._newest: tuple[float, np.ndarray] | None = None
         self._newest_arrival = -np.inf
         self._fresh = False
+        self._chasing = False  # the last rapid plan had targets pulled back into reach (reach_fraction)
         self._renewal = np.inf
         self._renewal_knot = np.inf
         self._last_plan_t = -np.inf
@@ -138,6 +139,7 @@ class OnlineGenerator(Follower):
         self._queue.clear()
         self._newest = None
         self._fresh = False
+        self._chasing = False
         self._renewal = np.inf
         self._last_plan_t = -np.inf
         if self.predictor is not None:
@@ -190,6 +192,7 @@ class OnlineGenerator(Follower):
             then = plan_ptp(rest_time, rest_q, target, self.limits, min_duration=self.config.output_period)
             move = ChainedTrajectory(self._plan, then)
         self._plan = move
+        self._chasing = False  # the quintic ends exactly at the target
         self._renewal = self._plan.end_time
         self._last_plan_t = t
         self.stats.plans += 1
@@ -261,7 +264,7 @@ class OnlineGenerator(Follower):
             grid = anchor + cfg.grid_latency + cfg.spacing * np.arange(0, cfg.prediction_points + 2)
             grid = grid[grid - t >= cfg.output_period][: cfg.prediction_points + 1]
             if len(grid) == 0:
-                if cfg.reach_fraction is None or self._reached(newest):
+                if not self._chasing:
                     return
                 # The grid has passed but a pulled-back plan stopped short: chase on a receding horizon.
                 grid = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
@@ -288,14 +291,10 @@ class OnlineGenerator(Follower):
             reachable = self._within_reach(q, qd, times - t, targets, cfg.reach_fraction)
             # A pulled-back plan stops short of the target: keep re-planning (every output period) until
             # the real targets are within reach again, even if no new input arrives.
-            self._fresh = self._fresh or not np.array_equal(reachable, targets)
+            self._chasing = not np.array_equal(reachable, targets)
+            self._fresh = self._fresh or self._chasing
             targets = reachable
         self._solve(PlanRequest(t, q, qd, qdd, times, targets, weights))
-
-    def _reached(self, target: np.ndarray) -> bool:
-        """The running plan already ends at ``target`` (nothing left to chase)."""
-        end = self._plan.state(self._plan.end_time)[0]
-        return bool(np.allclose(end, target, rtol=0.0, atol=1e-9))
 
     def _within_reach(
         self, q: np.ndarray, qd: np.ndarray, horizon: np.ndarray, targets: np.ndarray, fraction: float
