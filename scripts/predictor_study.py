@@ -23,7 +23,10 @@ from uttg_collect.evaluation.stream import benchmark
 from uttg_collect.kinematics.robot_config import load_robot
 
 START, END = "<!-- bench:predictor:start -->", "<!-- bench:predictor:end -->"
-PAIRS = [("uttg-rapid", "uttg-rapid+kf"), ("uttg-precise", "uttg-precise+kf")]
+#: the uttg-smooth preset without its predictor (same grid, smoothing and limits handling)
+SMOOTH_WITHOUT_KF = "uttg-rapid:grid_periods=1.5:horizon_periods=0:points=1:mu=0.5:tick=0:jump=25:reach=0.9"
+PAIRS = [(SMOOTH_WITHOUT_KF, "uttg-smooth"), ("uttg-rapid", "uttg-rapid+kf"), ("uttg-precise", "uttg-precise+kf")]
+LABELS = {SMOOTH_WITHOUT_KF: "uttg-smooth without KF"}
 
 
 def main() -> int:
@@ -61,7 +64,7 @@ def main() -> int:
         for plain, predicted in pairs:
             e0, e1 = res[plain]["tracking_error_lag0"], res[predicted]["tracking_error_lag0"]
             m0, m1 = res[plain]["mav"], res[predicted]["mav"]
-            lines.append(f"| {delay:g} | {plain} → {predicted} | {1000 * e0:.2f} / {1000 * e1:.2f} | "
+            lines.append(f"| {delay:g} | {LABELS.get(plain, plain)} → {predicted} | {1000 * e0:.2f} / {1000 * e1:.2f} | "
                          f"{100 * (1 - e1 / e0):.0f} % | {m0:.3f} / {m1:.3f} | {m1 / m0:.2f} |")
     text = "\n".join(lines)
     print(text)
@@ -73,8 +76,9 @@ def main() -> int:
 
     fig, (ax_e, ax_m) = plt.subplots(1, 2, figsize=(10, 4))
     for name in methods:
-        ax_e.plot(delays, [1000 * rows[d][name]["tracking_error_lag0"] for d in delays], "o-", label=name)
-        ax_m.plot(delays, [rows[d][name]["mav"] for d in delays], "o-", label=name)
+        label = LABELS.get(name, name)
+        ax_e.plot(delays, [1000 * rows[d][name]["tracking_error_lag0"] for d in delays], "o-", label=label)
+        ax_m.plot(delays, [rows[d][name]["mav"] for d in delays], "o-", label=label)
     ax_e.set_xlabel("transport delay [ms]")
     ax_e.set_ylabel("error at lag 0 [mrad]")
     ax_m.set_xlabel("transport delay [ms]")
