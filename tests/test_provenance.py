@@ -8,6 +8,7 @@ from uttg_collect import provenance
 
 
 def test_software_names_this_package_and_checkout() -> None:
+    provenance.software.cache_clear()  # read now: a commit made since an earlier call would not count
     info = provenance.software()
     assert info["uttg_collect"] is not None
     assert set(info["packages"]) == set(provenance.TRACKED) and info["packages"]["lerobot"] == "0.6.1"

@@ -5,6 +5,7 @@ import pytest
 from scipy.interpolate import CubicSpline, make_smoothing_spline
 
 from tests.trajectory.kkt_reference import dense_matrices, kkt_solve
+from tests.trajectory.plan_reference import reference_spline
 from uttg_collect.trajectory.cubic_trajectory import CubicTrajectory
 from uttg_collect.trajectory.smoothing_spline import SplineError, smoothing_lambda, solve_smoothing_spline
 
@@ -170,3 +171,37 @@ def test_position_range_is_exact():
     dense = traj.sample(np.linspace(0, traj.duration, 400_001))
     lo, hi = traj.position_range()
     assert np.allclose(lo, dense.min(axis=0), atol=1e-8) and np.allclose(hi, dense.max(axis=0), atol=1e-8)
+
+
+def test_stays_within_agrees_with_the_exact_position_range():
+    """The fast position-limit verdict equals checking ``position_range`` against the same bounds."""
+    for trial in range(60):
+        intervals, data, v0, a0 = random_plan(joints=3)
+        if trial % 3 == 0:
+            data[:, 1] = 0.0  # a joint parked (like a gripper at its limit)
+            v0[1] = a0[1] = 0.0
+        traj = CubicTrajectory(0.0, solve_smoothing_spline(intervals, data, hard_start(9), 0.8, 1.0, v0, a0))
+        lo, hi = traj.position_range()
+        for margin in (-1e-3, -1e-12, 0.0, 1e-12, 1e-3):
+            lower, upper = lo - margin, hi + margin
+            expected = bool(np.all(lo >= lower) and np.all(hi <= upper))
+            assert traj.stays_within(lower, upper) == expected
+            # only one side tight
+            assert traj.stays_within(lo - 1.0, upper) == bool(np.all(hi <= upper))
+
+
+@pytest.mark.parametrize("joints", [1, 2, 3, 14])
+def test_every_plan_shape_matches_the_reference_spline(joints):
+    """The joint-major flat layout has no shape-specific corner (e.g. a numpy in-place bug at 8 knots)."""
+    rng = np.random.default_rng(joints)
+    for n in range(2, 18):
+        intervals = rng.uniform(0.02, 0.1, n)
+        data = rng.normal(size=(n + 1, joints))
+        p = rng.choice([1.0, 0.3, 10.0], n + 1)
+        p[0] = 0.0
+        v0, a0 = rng.normal(size=joints), rng.normal(size=joints)
+        for mu in (0.5, 0.999):
+            _, values, accelerations = reference_spline(intervals, data, p, mu, 0.04, v0, a0)
+            sol = solve_smoothing_spline(intervals, data, p, mu, 0.04, v0, a0)
+            assert np.abs(sol.values - values).max() <= 1e-10 * np.abs(values).max()
+            assert np.abs(sol.accelerations - accelerations).max() <= 1e-10 * np.abs(accelerations).max()

@@ -1,10 +1,12 @@
-"""Spec §3 (H9) and §4 (H14): time scaling into limits, synchronized quintic PTP."""
+"""Spec §3 (H9) and §4 (H14): time scaling into limits, synchronized quintic PTP; the planner vs its reference."""
 
 import numpy as np
 import pytest
 
+from tests.trajectory.plan_reference import reference_build_plan
 from uttg_collect.trajectory.cubic_trajectory import CubicTrajectory
 from uttg_collect.trajectory.limits import JointLimits, LimitsError
+from uttg_collect.trajectory.plan_builder import PlanRequest, build_plan
 from uttg_collect.trajectory.ptp import plan_ptp, rest_to_rest_duration
 from uttg_collect.trajectory.smoothing_spline import solve_smoothing_spline
 from uttg_collect.trajectory.time_scaling import solve_within_limits
@@ -99,3 +101,68 @@ def test_limits_validation_messages():
         JointLimits([0.0, 0.0], [1.0], [1.0], [1.0], [1.0])
     scaled = limits(1).scaled(0.5, 0.25, 2.0)
     assert scaled.velocity[0] == 0.5 and scaled.acceleration[0] == 1.0 and scaled.jerk[0] == 80.0
+
+
+# -- the optimized planner equals the straightforward reference (tests/trajectory/plan_reference.py) ----------
+
+
+def _random_request(rng, num_joints, knots, lim, period):
+    """A re-plan from a moving state: smooth targets, sometimes a jump, random start state and weights."""
+    q0 = rng.uniform(-0.5, 0.5, num_joints)
+    steps = rng.normal(scale=rng.choice([0.005, 0.05, 0.3]), size=(knots, num_joints))
+    if rng.random() < 0.3:
+        steps[rng.integers(knots)] += rng.normal(scale=1.0, size=num_joints)
+    targets = np.clip(q0 + np.cumsum(steps, axis=0), lim.lower, lim.upper)
+    qd = rng.uniform(-0.6, 0.6, num_joints) * lim.velocity
+    qdd = rng.uniform(-0.6, 0.6, num_joints) * lim.acceleration
+    times = np.cumsum(period * rng.uniform(0.5, 1.5, knots))
+    weights = np.ones(knots)
+    if rng.random() < 0.5:
+        weights[-1] = rng.choice([0.3, 3.0])  # a predicted point
+    return PlanRequest(0.0, q0, qd, qdd, times, targets, weights)
+
+
+def _assert_same_plan(plan, ref):
+    traj = plan.trajectory
+    assert traj.values.shape == ref.values.shape
+    for new, old in ((traj.times, ref.times), (traj.values, ref.values), (traj.accelerations, ref.accelerations),
+                     (plan.knot_times, ref.knot_times)):
+        assert np.abs(new - old).max() <= 1e-10 * max(np.abs(old).max(), 1.0)
+    assert plan.feasible == ref.feasible and plan.in_range == ref.in_range
+
+
+@pytest.mark.parametrize("mu", [0.5, 0.9, 0.999])
+@pytest.mark.parametrize("use_jerk", [True, False])
+def test_build_plan_equals_reference_planner(mu, use_jerk):
+    rng = np.random.default_rng(11 + int(1000 * mu) + use_jerk)
+    lim = JointLimits(np.full(4, -1.5), np.full(4, 1.5), [1.0, 2.0, 3.0, 8.0], [4.0, 10.0, 20.0, 80.0],
+                      [40.0, 200.0, 1000.0, 2000.0])
+    for _ in range(40):
+        knots = int(rng.choice([1, 2, 3, 5, 12, 50]))
+        period = float(rng.choice([0.02, 0.04, 0.1]))
+        req = _random_request(rng, 4, knots, lim, period)
+        inserted = float(rng.choice([1.0, 0.2]))
+        plan = build_plan(req, lim, mu, period, inserted, use_jerk)
+        _assert_same_plan(plan, reference_build_plan(req, lim, mu, period, inserted, use_jerk))
+
+
+def test_build_plan_equals_reference_planner_unlimited_and_partly_unlimited():
+    rng = np.random.default_rng(5)
+    inf = np.full(3, np.inf)
+    partly = JointLimits(-inf, inf, [1.0, np.inf, 2.0], [np.inf, 5.0, 10.0], [np.inf, np.inf, 100.0])
+    for lim in (JointLimits.unlimited(3), partly):
+        for _ in range(10):
+            req = _random_request(rng, 3, 8, limits(), 0.04)
+            _assert_same_plan(build_plan(req, lim, 0.9, 0.04), reference_build_plan(req, lim, 0.9, 0.04))
+
+
+def test_reused_work_arrays_do_not_leak_between_plans():
+    """Plans of the same shape share work arrays: alternating limits, jerk limiting and shapes must not matter."""
+    rng = np.random.default_rng(3)
+    slow = JointLimits(np.full(3, -1.5), np.full(3, 1.5), [0.5, 1.0, 2.0], [2.0, 5.0, 10.0], [20.0, 50.0, 100.0])
+    fast = slow.scaled(3.0, 3.0, 3.0)
+    for i in range(30):
+        lim, use_jerk = (slow, fast)[i % 2], bool(i % 3)
+        req = _random_request(rng, 3, int(rng.choice([6, 6, 9])), slow, 0.04)
+        _assert_same_plan(build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk),
+                          reference_build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk))

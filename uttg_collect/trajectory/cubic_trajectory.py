@@ -13,6 +13,8 @@ import numpy as np
 
 from uttg_collect.trajectory.smoothing_spline import SplineSolution
 
+_PLUS_MINUS = np.array([[1.0], [-1.0]])
+
 
 @dataclass(frozen=True)
 class PiecePeaks:
@@ -31,7 +33,7 @@ class CubicTrajectory:
         self.times = solution.times
         self.values = solution.values
         self.accelerations = solution.accelerations
-        intervals = np.diff(self.times)
+        intervals = self.times[1:] - self.times[:-1]
         self.intervals = intervals
         s, m = self.values, self.accelerations
         dt = intervals[:, None]
@@ -118,6 +120,44 @@ class CubicTrajectory:
             lo = np.minimum(lo, np.where(ok, value, np.inf).min(axis=0))
             hi = np.maximum(hi, np.where(ok, value, -np.inf).max(axis=0))
         return lo, hi
+
+    def stays_within(self, lower: np.ndarray, upper: np.ndarray) -> bool:
+        """True if every position of the plan lies in ``[lower, upper]`` (per joint): the verdict of
+        ``position_range`` against those bounds, at a fraction of the cost.
+
+        Knot values are checked directly; the triangle-inequality bound of each piece then settles almost
+        every (piece, joint) pair, and the interior extrema (at the roots of the velocity) are computed
+        only for the pairs whose bound crosses a limit: in teleoperation, the few where a joint
+        (typically a gripper) sits at its limit.
+        """
+        values = self.values
+        if ((values < lower) | (values > upper)).any():
+            return False
+        s, b, m, j = values[:-1], self._b, self.accelerations[:-1], self._j
+        dt = self.intervals[:, None]
+        reach = np.abs(j) * (dt / 6.0)
+        reach += 0.5 * np.abs(m)
+        reach *= dt
+        reach += np.abs(b)
+        reach *= dt
+        suspect = np.flatnonzero((s - reach < lower) | (s + reach > upper))
+        if suspect.size == 0:
+            return True
+        num_joints = values.shape[1]
+        joint = suspect % num_joints
+        s, b, m, j = s.ravel()[suspect], b.ravel()[suspect], m.ravel()[suspect], j.ravel()[suspect]
+        dt = self.intervals[suspect // num_joints]
+        # Velocity b + m tau + j tau^2 / 2 = 0: up to two interior extrema per piece (as position_range).
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = np.sqrt(np.maximum(m * m - 4 * (0.5 * j) * b, 0.0))
+            tau = (_PLUS_MINUS * disc - m) / j
+            linear = j == 0
+            if linear.any():
+                tau = np.concatenate([tau, np.where(linear & (m != 0), -b / m, np.nan)[None]])
+        ok = (tau > 0) & (tau < dt)
+        x = np.where(ok, tau, 0.0)
+        value = s + x * (b + x * (0.5 * m + x * j / 6.0))
+        return not (ok & ((value < lower[joint]) | (value > upper[joint]))).any()
 
     def peaks(self) -> PiecePeaks:
         """Analytic peaks on every piece; the velocity at a piece's start is excluded (it is inherited)."""

@@ -7,8 +7,29 @@ Arrays are plain ``(J,)`` float arrays in the robot's joint order (Ruckig's conv
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
+
+
+POSITION_TOLERANCE = 1e-9  # rad: round-off allowance of the position-limit checks
+
+
+@dataclass(frozen=True)
+class PlanningTerms:
+    """Quantities of a ``JointLimits`` that every re-plan uses, computed once (the limits are immutable).
+
+    Reciprocals turn per-plan divisions into multiplications (``1/inf = 0``: an unlimited joint never
+    binds); the braking terms give ``|v|/a + a/j`` for the joints where it is finite and ``-inf`` elsewhere.
+    """
+
+    inv_velocity: np.ndarray
+    inv_acceleration: np.ndarray
+    inv_jerk: np.ndarray
+    brake_inv_acceleration: np.ndarray
+    brake_ramp: np.ndarray
+    finite_velocity_or_acceleration: bool
+    finite_jerk: bool
 
 
 class LimitsError(ValueError):
@@ -53,6 +74,26 @@ class JointLimits:
             raise LimitsError(f"JointLimits.names has {len(self.names)} entries for {n} joints")
         object.__setattr__(self, "names", tuple(self.names))
 
+    @cached_property
+    def planning_terms(self) -> PlanningTerms:
+        """Derived per-joint terms for the planner (cached on the instance)."""
+        with np.errstate(invalid="ignore"):
+            ramp = self.acceleration / self.jerk
+        brakes = np.isfinite(ramp)
+        terms = PlanningTerms(
+            inv_velocity=1.0 / self.velocity,
+            inv_acceleration=1.0 / self.acceleration,
+            inv_jerk=1.0 / self.jerk,
+            brake_inv_acceleration=np.where(brakes, 1.0 / self.acceleration, 0.0),
+            brake_ramp=np.where(brakes, ramp, -np.inf),
+            finite_velocity_or_acceleration=bool(np.isfinite(self.velocity).any() or np.isfinite(self.acceleration).any()),
+            finite_jerk=bool(np.isfinite(self.jerk).any()),
+        )
+        for value in (terms.inv_velocity, terms.inv_acceleration, terms.inv_jerk, terms.brake_inv_acceleration,
+                      terms.brake_ramp):
+            value.setflags(write=False)
+        return terms
+
     @property
     def num_joints(self) -> int:
         return int(self.lower.shape[0])
@@ -96,7 +137,13 @@ class JointLimits:
         A motion that starts outside (e.g. a robot parked beyond a tightened limit) may stay as far out as
         its start, but no further.
         """
+        lower, upper = self.allowed_range(start)
+        return bool(np.all(lo >= lower) and np.all(hi <= upper))
+
+    def allowed_range(self, start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Per-joint bounds a motion from ``start`` may reach: the limits widened to ``start`` and by
+        ``POSITION_TOLERANCE`` (the bounds ``contains_range`` checks against)."""
         lower, upper = self.lower, self.upper
         if start is not None:
             lower, upper = np.minimum(lower, start), np.maximum(upper, start)
-        return bool(np.all(lo >= lower - 1e-9) and np.all(hi <= upper + 1e-9))
+        return lower - POSITION_TOLERANCE, upper + POSITION_TOLERANCE

@@ -20,11 +20,11 @@ TAIL_WEIGHT = 0.1
 
 
 def _braking_time(velocity: np.ndarray, limits: JointLimits) -> float:
-    """Time to stop from ``velocity`` at the acceleration limit, plus the jerk-limited ramps."""
-    with np.errstate(invalid="ignore"):
-        t = np.abs(velocity) / limits.acceleration + limits.acceleration / limits.jerk
-    t = t[np.isfinite(t)]
-    return float(t.max()) if t.size else 0.0
+    """Time to stop from ``velocity`` at the acceleration limit, plus the jerk-limited ramps (the slowest
+    joint with a finite acceleration limit; 0 if there is none)."""
+    terms = limits.planning_terms
+    t = float(np.fmax.reduce(np.abs(velocity) * terms.brake_inv_acceleration + terms.brake_ramp))  # NaN-skipping
+    return t if t > -np.inf else 0.0
 
 
 @dataclass(frozen=True)
@@ -71,9 +71,9 @@ def build_plan(
     use_jerk: bool = True,
 ) -> BuiltPlan:
     """Solve the smoothing spline through the request's knots within the limits."""
-    rel = np.concatenate([[0.0], np.asarray(request.knot_times, dtype=float) - request.start_time])
-    values = np.vstack([request.q[None, :], request.targets])
-    inv_w = np.concatenate([[0.0], 1.0 / np.asarray(request.weights, dtype=float)])
+    rel = np.concatenate(([0.0], np.asarray(request.knot_times, dtype=float) - request.start_time))
+    values = np.concatenate((np.asarray(request.q, dtype=float)[None, :], np.asarray(request.targets, dtype=float)))
+    inv_w = np.concatenate(([0.0], 1.0 / np.asarray(request.weights, dtype=float)))
     # Every plan ends at rest; when the last interval is too short to brake from the current speed, time
     # scaling would slow the whole plan down. A loosely weighted tail knot one braking time later gives
     # the stop its room instead.
@@ -81,15 +81,12 @@ def build_plan(
     has_tail = braking > rel[-1] - rel[-2]
     if has_tail:
         rel = np.append(rel, rel[-1] + braking)
-        values = np.vstack([values, values[-1]])
+        values = np.concatenate((values, values[-1:]))
         inv_w = np.append(inv_w, 1.0 / TAIL_WEIGHT)
     rel, values, inv_w, is_original = _insert_points(rel, values, inv_w, 1.0 / inserted_weight)
     scaled = solve_within_limits(np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk)
     trajectory = CubicTrajectory(request.start_time, scaled.solution)
     knot_times = request.start_time + scaled.solution.times[is_original][1 : len(request.knot_times) + 1]
-    # Overshooting a position limit cannot be fixed by slowing down: reported separately. The exact
-    # range (root finding) is only needed when the cheap bounds touch a limit.
-    in_range = limits.contains_range(*trajectory.position_bounds(), request.q) or limits.contains_range(
-        *trajectory.position_range(), request.q
-    )
+    # Overshooting a position limit cannot be fixed by slowing down: reported separately.
+    in_range = trajectory.stays_within(*limits.allowed_range(request.q))
     return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible, in_range=in_range)
