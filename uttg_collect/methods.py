@@ -48,10 +48,13 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
         {"grid_periods": "1.5", "horizon_periods": "0", "points": "1", "mu": "0.5", "q": "2", "tick": "0",
          "jump": "25", "reach": "0.9"},
     ),
-    # Latency first: knots half an input period after each sample, led by the predictor by one period.
+    # Latency first: knots one input period after each sample, led by the predictor by the same amount,
+    # light smoothing. (Knots half a period out with two predicted points reached 14 ms at 25 Hz, but at
+    # 50 Hz their 10 ms horizon left no room to brake and the error grew to ~90 mrad: this one holds from
+    # 10 to 50 Hz.)
     "uttg-fast": (
         "uttg-rapid+kf",
-        {"grid_periods": "0.5", "horizon_periods": "1", "points": "2", "mu": "0.5", "q": "5", "tick": "0",
+        {"grid_periods": "1", "horizon_periods": "1", "points": "1", "mu": "0.8", "q": "5", "tick": "0",
          "jump": "25", "reach": "0.9"},
     ),
 }
