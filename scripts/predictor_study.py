@@ -21,10 +21,11 @@ import numpy as np
 from uttg_collect.evaluation.recording import load_joint_stream
 from uttg_collect.evaluation.stream import benchmark
 from uttg_collect.kinematics.robot_config import load_robot
+from uttg_collect.methods import method_for_mode
 
 START, END = "<!-- bench:predictor:start -->", "<!-- bench:predictor:end -->"
 #: the uttg-smooth preset without its predictor (same grid, smoothing and limits handling)
-SMOOTH_WITHOUT_KF = "uttg-rapid:grid_periods=1.5:horizon_periods=0:points=1:mu=0.5:tick=0:jump=25:reach=0.9"
+SMOOTH_WITHOUT_KF = method_for_mode("smooth", predict=False)
 PAIRS = [(SMOOTH_WITHOUT_KF, "uttg-smooth"), ("uttg-rapid", "uttg-rapid+kf"), ("uttg-precise", "uttg-precise+kf")]
 LABELS = {SMOOTH_WITHOUT_KF: "uttg-smooth without KF"}
 

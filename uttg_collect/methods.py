@@ -64,6 +64,22 @@ _GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk"
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
 
 
+#: ``--mode`` of ``uttg-record`` and the LeRobot teleoperator -> method spec (with the predictor)
+MODES = {"smooth": "uttg-smooth", "fast": "uttg-fast", "precise": "uttg-precise+kf", "rapid": "uttg-rapid+kf"}
+
+
+def method_for_mode(mode: str, predict: bool = True) -> str:
+    """The method spec of a mode, with or without its Kalman predictor (``--predict false``)."""
+    if mode not in MODES:
+        raise UnknownMethodError(f"mode {mode!r} is not one of {', '.join(MODES)}")
+    spec = MODES[mode]
+    if predict:
+        return spec
+    base, params = parse_method(spec)
+    kept = [f"{k}={v}" for k, v in params.items() if k not in _PREDICTOR_KEYS]
+    return ":".join([base.removesuffix("+kf"), *kept])
+
+
 def available_methods() -> list[str]:
     return list(BASE_METHODS) + list(PRESETS)
 

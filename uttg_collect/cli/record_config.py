@@ -12,11 +12,6 @@ from pathlib import Path
 
 from uttg_collect.sources.configs import ScriptedSourceConfig, SourceConfig
 
-#: --mode -> method spec with the predictor (``--predict true``)
-MODES = {"smooth": "uttg-smooth", "fast": "uttg-fast", "precise": "uttg-precise+kf", "rapid": "uttg-rapid+kf"}
-#: method parameters that only the Kalman predictor takes (dropped with ``--predict false``)
-PREDICTOR_PARAMS = {"q", "sigma_mrad", "model", "blend"}
-
 ROBOT_DEFAULTS: dict[str, dict] = {
     "aloha": {"fps": 50, "cameras": ["top"], "width": 640, "height": 480, "episode_time_s": 20.0,
               "task": "Pick up the cube with the right arm and transfer it to the left arm."},
@@ -96,16 +91,12 @@ class RecordConfig:
 
 def method_for(mode: str, predict: bool) -> str:
     """The method spec of ``--mode`` with or without the predictor."""
-    from uttg_collect.methods import parse_method
+    from uttg_collect.methods import UnknownMethodError, method_for_mode
 
-    if mode not in MODES:
-        raise RecordConfigError(f"--mode {mode!r} is not one of {', '.join(MODES)}")
-    spec = MODES[mode]
-    if predict:
-        return spec
-    base, params = parse_method(spec)
-    kept = [f"{k}={v}" for k, v in params.items() if k not in PREDICTOR_PARAMS]
-    return ":".join([base.removesuffix("+kf"), *kept])
+    try:
+        return method_for_mode(mode, predict)
+    except UnknownMethodError as err:
+        raise RecordConfigError(f"--{err}") from err
 
 
 @dataclass

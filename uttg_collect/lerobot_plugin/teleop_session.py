@@ -47,13 +47,13 @@ def resolve_model(config: UttgConfig, link: SimLink | None) -> str:
 
 
 def method_spec(config: UttgConfig) -> str:
-    from uttg_collect.cli.record_config import MODES, method_for
+    from uttg_collect.methods import MODES, method_for_mode
 
     if config.method:
         return config.method
     if config.mode not in MODES:
         raise PluginConfigError(f"--teleop.mode={config.mode!r} is not one of {', '.join(MODES)}")
-    return method_for(config.mode, config.predict)
+    return method_for_mode(config.mode, config.predict)
 
 
 def choose_clock(config: UttgConfig, link: SimLink | None, source: Source) -> str:
