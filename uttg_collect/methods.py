@@ -41,12 +41,13 @@ class UnknownMethodError(ValueError):
 #: Tuned operating points (see README "Benchmarks"): name -> (base method, parameters).
 PRESETS: dict[str, tuple[str, dict[str, str]]] = {
     # Smoothness first: knots on a grid 1.5 input periods after each sample, one predicted point, strong
-    # smoothing. A causal linear method cannot reach MAV 0.6x linear at <= linear's latency on human
+    # smoothing. (``jump`` stays at its default: with jump=8 or 25 the scripted ALOHA operator's step-like
+    # gripper and arm targets went through the spline instead of a quintic, and 2 of 8 grasps failed.) A causal linear method cannot reach MAV 0.6x linear at <= linear's latency on human
     # recordings (scripts/study_causal_bound.py), so this point trades latency for smoothness.
     "uttg-smooth": (
         "uttg-rapid+kf",
         {"grid_periods": "1.5", "horizon_periods": "0", "points": "1", "mu": "0.5", "q": "2", "tick": "0",
-         "jump": "25", "reach": "0.9"},
+         "reach": "0.9"},
     ),
     # Latency first: knots one input period after each sample, led by the predictor by the same amount,
     # light smoothing. (Knots half a period out with two predicted points reached 14 ms at 25 Hz, but at
@@ -55,7 +56,7 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
     "uttg-fast": (
         "uttg-rapid+kf",
         {"grid_periods": "1", "horizon_periods": "1", "points": "1", "mu": "0.8", "q": "5", "tick": "0",
-         "jump": "25", "reach": "0.9"},
+         "reach": "0.9"},
     ),
 }
 
