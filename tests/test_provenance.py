@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import subprocess
+from pathlib import Path
 
 from uttg_collect import provenance
 
@@ -12,8 +13,8 @@ def test_software_names_this_package_and_checkout() -> None:
     info = provenance.software()
     assert info["uttg_collect"] is not None
     assert set(info["packages"]) == set(provenance.TRACKED) and info["packages"]["lerobot"] == "0.6.1"
-    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=provenance.__file__
-                          .rsplit("/", 2)[0])
+    project = Path(provenance.__file__).resolve().parents[1]
+    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=project)
     if head.returncode == 0:  # running from the project's checkout (CI, developers)
         assert info["git_commit"] == head.stdout.strip()
 

@@ -91,12 +91,11 @@ class RecordConfig:
 
 def method_for(mode: str, predict: bool) -> str:
     """The method spec of ``--mode`` with or without the predictor."""
-    from uttg_collect.methods import UnknownMethodError, method_for_mode
+    from uttg_collect.methods import MODES, method_for_mode
 
-    try:
-        return method_for_mode(mode, predict)
-    except UnknownMethodError as err:
-        raise RecordConfigError(f"--{err}") from err
+    if mode not in MODES:
+        raise RecordConfigError(f"--mode {mode!r} is not one of {', '.join(MODES)}")
+    return method_for_mode(mode, predict)
 
 
 @dataclass

@@ -52,18 +52,14 @@ class WallClock:
     def now(self) -> float:
         return time.perf_counter() - self._t0
 
-    def sleep_until(self, t: float, spin: bool = True) -> float:
+    def sleep_until(self, t: float) -> float:
         """Return at pipeline time ``t`` (or at once if it passed); returns how late that was [s].
 
         Coarse ``time.sleep`` up to ``spin_s`` before the deadline, then yield-spin (``sleep(0)`` releases the
-        GIL so other threads keep running) until it; ``spin=False`` only sleeps (for non-critical threads).
+        GIL so other threads keep running) until it.
         """
         deadline = self._t0 + t
         remaining = deadline - time.perf_counter()
-        if not spin:
-            if remaining > 0:
-                time.sleep(remaining)
-            return max(0.0, time.perf_counter() - deadline)
         if remaining > self.spin_s:
             time.sleep(remaining - self.spin_s)
         while True:

@@ -27,6 +27,7 @@ from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn
 from uttg_collect.pipeline.episode_end import EpisodeController, EpisodeEvents, EpisodeOutcome
 from uttg_collect.pipeline.frame_pipe import FramePipe, FrameSnapshot
 from uttg_collect.pipeline.frames import FrameSchedule, FrameSink
+from uttg_collect.pipeline.recorder_process import RecorderProcess
 from uttg_collect.pipeline.rig import Rig
 from uttg_collect.pipeline.scene_view import SnapshotSceneView
 from uttg_collect.pipeline.sim_loop import new_log, reset_scene
@@ -41,7 +42,7 @@ ACCEPTED = ("accepted", "clipped")
 class _ProcessPipe:
     """Frames through a :class:`~uttg_collect.pipeline.recorder_process.RecorderProcess` (render + write there)."""
 
-    def __init__(self, recorder, on_frame) -> None:
+    def __init__(self, recorder: RecorderProcess, on_frame) -> None:
         self.recorder, self.on_frame, self.frames = recorder, on_frame, 0
 
     @property
@@ -60,12 +61,12 @@ class _ProcessPipe:
             raise self.recorder.error
 
 
-def frame_pipe(rig: Rig, sink, on_frame, maxsize: int = 0):
+def frame_pipe(rig: Rig, sink, on_frame):
     """Where snapshots go: a recorder process renders and writes them itself; any other sink gets frames
     rendered on a thread of this process (:class:`FramePipe`)."""
-    if hasattr(sink, "put") and hasattr(sink, "flush"):
+    if isinstance(sink, RecorderProcess):
         return _ProcessPipe(sink, on_frame)
-    return FramePipe(rig.env.model, rig.cameras, rig.render_config, sink, on_frame, maxsize=maxsize)
+    return FramePipe(rig.env.model, rig.cameras, rig.render_config, sink, on_frame, maxsize=0)
 
 
 class _Worker(threading.Thread):

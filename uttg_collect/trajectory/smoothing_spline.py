@@ -279,6 +279,16 @@ class SplineSolver:
         )
 
 
+def check_plan_shape(intervals: np.ndarray, data: np.ndarray) -> int:
+    """The number of pieces N, after checking there are at least 2 and ``data`` is ``(N+1, J)``."""
+    n = intervals.shape[0]
+    if n < 2:
+        raise SplineError(f"a plan needs at least 2 pieces, got {n}; insert intermediate points")
+    if data.ndim != 2 or data.shape[0] != n + 1:
+        raise SplineError(f"data has shape {data.shape}, expected ({n + 1}, J) for {n} pieces")
+    return n
+
+
 def solve_smoothing_spline(
     intervals: np.ndarray,
     data: np.ndarray,
@@ -300,11 +310,7 @@ def solve_smoothing_spline(
     """
     intervals = np.asarray(intervals, dtype=float)
     data = np.asarray(data, dtype=float)
-    n = intervals.shape[0]
-    if n < 2:
-        raise SplineError(f"a plan needs at least 2 pieces, got {n}; insert intermediate points")
-    if data.ndim != 2 or data.shape[0] != n + 1:
-        raise SplineError(f"data has shape {data.shape}, expected ({n + 1}, J) for {n} pieces")
+    n = check_plan_shape(intervals, data)
     p = np.asarray(weights_inv, dtype=float)
     if p.shape != (n + 1,):
         raise SplineError("weights_inv must be (N+1,) and >= 0")

@@ -15,7 +15,7 @@ import numpy as np
 
 from uttg_collect.trajectory.cubic_trajectory import PiecePeaks
 from uttg_collect.trajectory.limits import JointLimits
-from uttg_collect.trajectory.smoothing_spline import SplineError, SplineSolution, SplineSolver
+from uttg_collect.trajectory.smoothing_spline import SplineError, SplineSolution, SplineSolver, check_plan_shape
 
 TOLERANCE = 1e-6
 MAX_LOCAL_STEP = 1.5
@@ -178,11 +178,7 @@ def solve_within_limits(
     """
     intervals = np.array(intervals, dtype=float)
     data = np.asarray(data, dtype=float)
-    n = intervals.shape[0]
-    if n < 2:
-        raise SplineError(f"a plan needs at least 2 pieces, got {n}; insert intermediate points")
-    if data.ndim != 2 or data.shape[0] != n + 1:
-        raise SplineError(f"data has shape {data.shape}, expected ({n + 1}, J) for {n} pieces")
+    n = check_plan_shape(intervals, data)
     if not intervals.min() > 0.0:
         raise SplineError(f"piece durations must be > 0, got min {intervals.min()}")
     original_duration = float(intervals.sum())
