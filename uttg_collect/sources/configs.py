@@ -66,6 +66,12 @@ class PoseStreamSourceConfig(SourceConfig):
     secret_file: str | None = None
     secret_env: str = "UTTG_POSE_SECRET"
     max_datagram: int = 8192
+    #: largest distance of a TCP target from its arm's base [m] (farther datagrams are dropped and counted as
+    #: ``dropped_out_of_workspace``); unset: the robot's reach from its URDF + ``workspace_margin_m``
+    workspace_radius_m: float | None = None
+    #: how far beyond the robot's reach a target may be [m] (an operator's hand overshooting); IK tracks it
+    #: as closely as the arm allows
+    workspace_margin_m: float = 0.25
     #: pose of the sender's frame in the robot base frame
     base_from_sender_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     base_from_sender_rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
