@@ -2,12 +2,39 @@
 
 One filter per joint, identical in structure and independent, stacked block-diagonally into a single
 filterpy ``KalmanFilter`` so a whole input sample is one vectorized update (no Python loop over joints).
-Constant-velocity (white-acceleration) or constant-acceleration (white-jerk) model; the step uses the
-samples' own time stamps, clamped to [0.2, 5] input periods; a longer gap resets the filter.
+Constant-velocity (white-acceleration) or constant-acceleration (white-jerk) model.
+
+Time steps
+----------
+Each step uses the true interval between the samples' own time stamps, ``dt = t_k - t_{k-1}``, in both the
+transition ``F(dt)`` and the discretized process noise ``Q(dt)`` of the continuous white-noise model
+(``Q`` is O(dt) in its last diagonal entry and O(dt^3) (CV) / O(dt^5) (CA) in position, so the uncertainty
+the model adds between two samples grows with the time between them, as it must).
+
+There is no lower clamp on ``dt``. As ``dt -> 0``, ``F -> I`` and ``Q -> 0``: two near-simultaneous samples
+are two measurements of (almost) the same state, and two sequential Kalman updates of one state with
+independent noise ``R`` are *exactly* one update with their mean and the combined noise ``R / 2`` — the
+principled way to merge them, which the filter therefore does by itself (``dt = 0`` is that limit exactly).
+A short baseline then carries little velocity information and the filter weighs it accordingly. The
+clamp this replaces (``dt >= 0.2`` input periods) stretched a 0.7 ms gap to 6.7 ms while the measured
+displacement stayed a 0.7 ms one, so every burst read as "almost stopped": a 1.0 rad/s ramp with pairs of
+stamps 0.7 ms apart was estimated at 0.03 rad/s.
+
+A gap longer than ``gap_periods`` input periods resets the filter (counted in ``resets``): the old velocity
+says nothing about the operator after a pause. Stamps must not decrease (the follower drops out-of-order
+input before it reaches the predictor).
+
+Blend
+-----
+With ``blend_periods > 0`` the prediction cross-fades, as ``now`` advances past the newest stamp, from the
+prediction as it stood at that stamp to the new posterior's, so the predicted path is continuous in
+``now`` across updates instead of jumping by the innovation. "As it stood" includes a cross-fade still in
+progress (samples closer than the blend time), so continuity holds for any blend length.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,16 +48,31 @@ class PredictorConfig:
     measurement_std: float = 0.002  # sigma_z [rad]: input noise (encoder ticks, hand-tracking jitter)
     process_noise: float = 5.0  # q_c: spectral density of the white acceleration [rad^2/s^3] (jerk for "ca")
     initial_velocity_std: float = 1.0  # [rad/s]
+    initial_acceleration_std: float = 10.0  # [rad/s^2], "ca" only
     min_samples: int = 3  # predictions start after this many samples
     # Cross-fade from the previous sample's prediction to the new one over this many input periods, so
     # the predicted path moves continuously instead of jumping by the innovation at every sample (0 = off).
     blend_periods: float = 0.0
+    gap_periods: float = 5.0  # a gap between stamps longer than this many input periods resets the filter
 
     def __post_init__(self) -> None:
         if self.model not in ("cv", "ca"):
             raise ValueError(f"predictor model must be 'cv' or 'ca', got {self.model!r}")
-        if not (self.input_period > 0 and self.measurement_std > 0 and self.process_noise > 0):
-            raise ValueError("input_period, measurement_std and process_noise must be > 0")
+        positive = {
+            "input_period": self.input_period,
+            "measurement_std": self.measurement_std,
+            "process_noise": self.process_noise,
+            "initial_velocity_std": self.initial_velocity_std,
+            "initial_acceleration_std": self.initial_acceleration_std,
+            "gap_periods": self.gap_periods,
+        }
+        bad = [k for k, v in positive.items() if not (math.isfinite(v) and v > 0)]
+        if bad:
+            raise ValueError(f"predictor {', '.join(bad)} must be finite and > 0")
+        if not (math.isfinite(self.blend_periods) and self.blend_periods >= 0):
+            raise ValueError(f"predictor blend_periods must be finite and >= 0, got {self.blend_periods!r}")
+        if isinstance(self.min_samples, bool) or int(self.min_samples) != self.min_samples or self.min_samples < 1:
+            raise ValueError(f"predictor min_samples must be an integer >= 1, got {self.min_samples!r}")
 
     @property
     def order(self) -> int:
@@ -53,7 +95,10 @@ def _process_noise(dt: float, order: int, q_c: float) -> np.ndarray:
 
 
 class KalmanPredictor:
-    """``update(t, q)`` per input sample; ``predict(t)`` gives the expected input at absolute time ``t``."""
+    """``update(t, q)`` per input sample; ``predict(t)`` gives the expected input at absolute time ``t``.
+
+    ``resets`` counts the resets caused by gaps (not the explicit ``reset()`` of a new episode).
+    """
 
     def __init__(self, num_joints: int, config: PredictorConfig | None = None) -> None:
         self.config = config or PredictorConfig()
@@ -68,6 +113,7 @@ class KalmanPredictor:
 
     def reset(self) -> None:
         self._t: float | None = None
+        # the prediction as it stood when the newest sample came in: (stamp, state at that stamp)
         self._previous: tuple[float, np.ndarray] | None = None
         self._samples = 0
 
@@ -75,29 +121,59 @@ class KalmanPredictor:
     def ready(self) -> bool:
         return self._samples >= self.config.min_samples
 
+    @property
+    def last_stamp(self) -> float | None:
+        return self._t
+
     def _block(self, small: np.ndarray) -> np.ndarray:
         return np.kron(self._eye, small)
+
+    def _shift(self, x: np.ndarray, dt: float) -> np.ndarray:
+        """The state's polynomial re-expressed ``dt`` later (exact: a polynomial's Taylor shift)."""
+        return self._block(_transition(dt, self.config.order)) @ x
 
     def update(self, t: float, q: np.ndarray) -> None:
         cfg = self.config
         order = cfg.order
-        q = np.asarray(q, dtype=float)
-        if self._t is not None and t - self._t > 5.0 * cfg.input_period:
+        t = float(t)
+        q = np.asarray(q, dtype=float).reshape(-1)
+        if q.shape != (self.num_joints,) or not np.all(np.isfinite(q)) or not math.isfinite(t):
+            raise ValueError(f"predictor sample must be finite with {self.num_joints} joints")
+        if self._t is not None and t < self._t:
+            raise ValueError(f"predictor stamps must not decrease: {t!r} after {self._t!r}")
+        if self._t is not None and t - self._t > cfg.gap_periods * cfg.input_period:
             self.reset()
             self.resets += 1
-        self._previous = None if self._t is None else (self._t, self._filter.x.copy())
         if self._t is None:
+            self._previous = None
             x = np.zeros((self.num_joints, order))
             x[:, 0] = q
             self._filter.x = x.reshape(-1, 1)
-            p0 = np.diag([cfg.measurement_std**2, cfg.initial_velocity_std**2, 100.0][:order])
+            p0 = np.diag([cfg.measurement_std**2, cfg.initial_velocity_std**2, cfg.initial_acceleration_std**2][:order])
             self._filter.P = self._block(p0)
         else:
-            dt = float(np.clip(t - self._t, 0.2 * cfg.input_period, 5.0 * cfg.input_period))
+            dt = t - self._t
+            self._previous = (t, self._blended_state(t))
             self._filter.predict(F=self._block(_transition(dt, order)), Q=self._block(_process_noise(dt, order, cfg.process_noise)))
             self._filter.update(q.reshape(-1, 1))
-        self._t = float(t)
+        self._t = t
         self._samples += 1
+
+    def _alpha(self, now: float | None) -> float:
+        """Weight of the newest posterior in the blend at time ``now`` (1 = no blend)."""
+        blend = self.config.blend_periods * self.config.input_period
+        if now is None or blend <= 0 or self._previous is None or self._t is None:
+            return 1.0
+        return min(max((now - self._t) / blend, 0.0), 1.0)
+
+    def _blended_state(self, at: float) -> np.ndarray:
+        """The state whose extrapolation is the (blended) prediction as of ``now = at``, expressed at ``at``."""
+        current = self._shift(self._filter.x, at - self._t)
+        alpha = self._alpha(at)
+        if alpha >= 1.0:
+            return current
+        stamp, x = self._previous
+        return alpha * current + (1.0 - alpha) * self._shift(x, at - stamp)
 
     def _extrapolate(self, stamp: float, x: np.ndarray, t: float) -> np.ndarray:
         h = max(float(t) - stamp, 0.0)
@@ -110,16 +186,13 @@ class KalmanPredictor:
     def predict(self, t: float, now: float | None = None) -> np.ndarray | None:
         """Expected input at time ``t`` (extrapolated from the last sample), or None while not ready.
 
-        With ``blend_periods`` > 0 and ``now`` given, the prediction cross-fades from the one made before
-        the newest sample to the current one as ``now`` advances past that sample.
+        With ``blend_periods`` > 0 and ``now`` given, the prediction cross-fades from the one that stood
+        when the newest sample came in to the current one as ``now`` advances past that sample.
         """
         if not self.ready:
             return None
         current = self._extrapolate(self._t, self._filter.x, t)
-        blend = self.config.blend_periods * self.config.input_period
-        if now is None or blend <= 0 or self._previous is None:
-            return current
-        alpha = min(max((now - self._t) / blend, 0.0), 1.0)
+        alpha = self._alpha(now)
         if alpha >= 1.0:
             return current
         return alpha * current + (1.0 - alpha) * self._extrapolate(*self._previous, t)
@@ -128,3 +201,9 @@ class KalmanPredictor:
         if self._t is None:
             return None
         return self._filter.x.reshape(self.num_joints, self.config.order)[:, 1].copy()
+
+    def acceleration(self) -> np.ndarray | None:
+        """Estimated acceleration ("ca" model), or None ("cv" or no sample yet)."""
+        if self._t is None or self.config.order != 3:
+            return None
+        return self._filter.x.reshape(self.num_joints, 3)[:, 2].copy()
