@@ -1,7 +1,15 @@
-"""Spec §1/§2 properties of one plan: H1-H7, H11-H13."""
+"""Spec §1/§2 properties of one plan: H1-H7, H11-H13.
+
+H1/H4 check the project's banded solver against independent dense references (the KKT system of
+``kkt_reference`` and the paper's closed form) over hypothesis-random plans, not the references alone.
+"""
+
+from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline, make_smoothing_spline
 
 from tests.trajectory.kkt_reference import dense_matrices, kkt_solve
@@ -24,7 +32,33 @@ def hard_start(n):
     return p
 
 
-def test_h1_matrix_identities_and_energy():
+#: one random plan: (intervals, data (N+1, J), p = 1/w with p_0 = 0 or not, mu, T_ref, v0, a0, v_end, a_end)
+finite = st.floats(-2.0, 2.0, allow_nan=False)
+
+
+@st.composite
+def plans(draw: st.DrawFn, hard_start_only: bool = False) -> dict[str, np.ndarray | float]:
+    n = draw(st.integers(2, 14))
+    joints = draw(st.integers(1, 4))
+    t_ref = draw(st.sampled_from([1 / 50, 1 / 30, 0.1, 1.0]))
+    intervals = np.array(draw(st.lists(st.floats(0.3, 3.0), min_size=n, max_size=n))) * t_ref
+    data = np.array(draw(st.lists(st.lists(finite, min_size=joints, max_size=joints), min_size=n + 1, max_size=n + 1)))
+    p = np.array(draw(st.lists(st.sampled_from([0.3, 1.0, 3.0, 10.0]), min_size=n + 1, max_size=n + 1)))
+    if hard_start_only or draw(st.booleans()):
+        p[0] = 0.0
+    vec = st.lists(finite, min_size=joints, max_size=joints).map(np.array)
+    return {"intervals": intervals, "data": data, "p": p, "mu": draw(st.floats(0.3, 0.9999)), "t_ref": t_ref,
+            "v0": draw(vec), "a0": draw(vec) / t_ref, "v_end": draw(vec), "a_end": draw(vec) / t_ref}
+
+
+def _close(actual: np.ndarray, expected: np.ndarray, rel: float = 1e-9, scale: float | None = None) -> None:
+    """Equal to ``rel`` of the solution's own scale (the data are O(1), accelerations O(1/T_ref^2))."""
+    scale = max(1.0, float(np.abs(expected).max())) if scale is None else scale
+    assert float(np.abs(actual - expected).max()) <= rel * scale
+
+
+def test_h1_reference_matrices_identities() -> None:
+    """The oracle's A and C (spec §1.2) have the structure the solver's banded form assumes."""
     intervals = RNG.uniform(0.5, 2.0, 7)
     a, c = dense_matrices(intervals)
     t = np.concatenate([[0], np.cumsum(intervals)])
@@ -35,12 +69,48 @@ def test_h1_matrix_identities_and_energy():
     expected = np.zeros(8)
     expected[0], expected[-1] = 1.0, -1.0
     assert np.allclose(c @ t, expected, atol=1e-12)
-    # m^T A m equals the bending energy of a piecewise-linear acceleration.
-    m = RNG.normal(size=8)
-    dense_t = np.linspace(0, t[-1], 200_001)
-    acc = np.interp(dense_t, t, m)
-    energy = np.sum((acc[1:] ** 2 + acc[:-1] ** 2) / 2 * np.diff(dense_t))
-    assert m @ a @ m == pytest.approx(energy, rel=1e-6)
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(plan=plans(hard_start_only=True))
+def test_h1_solver_is_the_constrained_optimum_and_its_energy_is_mAm(plan: dict) -> None:
+    """The project's banded solution equals the dense KKT optimum of the same objective (all boundary
+    conditions on); the CubicTrajectory built from it is C1 at every knot with the prescribed end
+    velocities and accelerations, and its bending energy (exact 2-point Gauss quadrature of its own
+    acceleration) equals m^T A m."""
+    intervals, data, p = plan["intervals"], plan["data"], plan["p"]
+    sol = solve_smoothing_spline(intervals, data, p, plan["mu"], plan["t_ref"], plan["v0"], plan["a0"],
+                                 plan["v_end"], plan["a_end"])
+    weights = np.where(p > 0, 1.0 / np.where(p > 0, p, 1.0), 1.0)  # w_0 is unused (the start is hard)
+    a, c = dense_matrices(intervals)
+    # The oracle works in time units of T_ref (the objective is invariant under that change of unit:
+    # velocities scale by T_ref, accelerations by T_ref^2) so its dense KKT system is well conditioned.
+    tr = plan["t_ref"]
+    for j in range(data.shape[1]):
+        s, m = kkt_solve(intervals / tr, data[:, j], weights, plan["mu"], 1.0, plan["v0"][j] * tr,
+                         plan["a0"][j] * tr**2, plan["v_end"][j] * tr, plan["a_end"][j] * tr**2)
+        _close(sol.values[:, j], s)
+        _close(sol.accelerations[:, j] * tr**2, m)
+
+    traj = CubicTrajectory(0.0, sol)
+    t = sol.times
+    span = max(1.0, float(np.abs(sol.accelerations).max()) * plan["t_ref"])
+    eps = 1e-9 * plan["t_ref"]
+    for k, tk in enumerate(t):
+        left = traj.state(tk - eps)[1] if k > 0 else plan["v0"]
+        right = traj.state(tk + eps)[1] if k < len(t) - 1 else plan["v_end"]
+        assert np.abs(left - right).max() <= 1e-6 * span  # C1 (and v0 / v_end at the ends)
+    acc_scale = max(1.0, float(np.abs(sol.accelerations).max()))
+    _close(traj.state(0.0)[2], plan["a0"], rel=1e-9, scale=acc_scale)
+    _close(traj.state(t[-1] - eps)[2], plan["a_end"], rel=1e-6, scale=acc_scale)
+    nodes = 0.5 + np.array([-0.5, 0.5]) / np.sqrt(3.0)
+    for j in range(data.shape[1]):
+        energy = 0.0
+        for k, dt in enumerate(intervals):
+            acc = np.array([traj.state(t[k] + x * dt)[2][j] for x in nodes])
+            energy += 0.5 * dt * float(np.sum(acc**2))
+        m = sol.accelerations[:, j]
+        assert energy == pytest.approx(float(m @ a @ m), rel=1e-9, abs=1e-12)
 
 
 def test_h2_interpolating_limit_equals_clamped_cubic_spline():
@@ -74,18 +144,45 @@ def test_h3_natural_smoothing_spline_matches_scipy():
     assert np.allclose(sol.accelerations[:, 0], ref(t, 2), atol=1e-8)
 
 
-def test_h4_paper_identities_eq7_eq9():
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(plan=plans())
+def test_h4_solver_matches_the_paper_closed_form_eq7_eq8(plan: dict) -> None:
+    """Without the acceleration conditions the optimum has the closed form of eq. (7)/(8), generalised
+    to weights and end velocities:  (A + lambda C P C) m = C Q + D,  S = Q - lambda P C m.
+
+    The project's banded solver must give exactly that (dense numpy solve here), to 1e-9 relative.
+    """
+    intervals, data, p, mu, t_ref = plan["intervals"], plan["data"], plan["p"], plan["mu"], plan["t_ref"]
+    sol = solve_smoothing_spline(intervals, data, p, mu, t_ref, plan["v0"], np.zeros(data.shape[1]),
+                                 plan["v_end"], constrain_acceleration=False)
+    # In time units of T_ref (lambda = (1 - mu) / mu, velocities x T_ref, accelerations x T_ref^2): the
+    # same optimum, and a well-conditioned dense system.
+    a, c = dense_matrices(intervals / t_ref)
+    lam = (1.0 - mu) / mu
+    d = np.zeros((len(p), data.shape[1]))
+    d[0], d[-1] = -plan["v0"] * t_ref, plan["v_end"] * t_ref
+    m = np.linalg.solve(a + lam * c @ np.diag(p) @ c, c @ data + d)
+    s7 = data - lam * np.diag(p) @ c @ m
+    _close(sol.accelerations * t_ref**2, m)
+    _close(sol.values, s7)
+    # eq. (7) is the stationary point of |S - Q|^2_W + lambda (C S + D)^T A^-1 (C S + D): zero gradient.
+    if np.all(p > 0):
+        values = sol.values
+        grad = np.diag(1.0 / p) @ (values - data) + lam * c @ np.linalg.solve(a, c @ values + d)
+        assert float(np.abs(grad).max()) <= 1e-8 * max(1.0, float(np.abs(data).max()) / float(p.min()))
+
+
+def test_h4_closed_form_reduces_to_the_paper_eq7_for_w_equal_i() -> None:
+    """W = I, D = 0: eq. (7) S = Q - lambda C (A + lambda C C)^-1 C Q and the solver agree to 1e-12."""
     intervals = RNG.uniform(0.5, 2.0, 8)
     a, c = dense_matrices(intervals)
-    q = RNG.normal(size=9)
-    lam = 0.7
+    q = RNG.normal(size=(9, 2))
+    mu, t_ref = 0.6, 1.3
+    lam = (1.0 - mu) / mu * t_ref**3
     s7 = q - lam * c.T @ np.linalg.solve(a + lam * c @ c.T, c @ q)
-    g = np.linalg.solve(a + lam * c @ c.T, c @ q)
-    m8 = np.linalg.solve(a, c @ q - lam * c @ c.T @ g)
-    assert np.allclose(m8, g, atol=1e-9)  # both forms of eq. (8) with A_bar = A, W = I
-    # eq. (7) is the stationary point of |S - Q|^2 + lam (C S)^T A^-1 (C S).
-    hess = np.eye(9) + lam * c.T @ np.linalg.solve(a, c)
-    assert np.allclose(np.linalg.solve(hess, q), s7, atol=1e-9)
+    sol = solve_smoothing_spline(intervals, q, np.ones(9), mu, t_ref, np.zeros(2), np.zeros(2),
+                                 constrain_acceleration=False)
+    np.testing.assert_allclose(sol.values, s7, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("mu", [0.5, 0.9, 0.999, 1 - 1e-10, 1.0])
