@@ -29,7 +29,14 @@ def test_urdf_joints_are_the_mjcf_joints_in_qpos_order(aloha: RobotConfig, mjcf)
         assert (j.lower, j.upper) == pytest.approx(tuple(model.jnt_range[k]), abs=1e-9)
 
 
-def test_fk_matches_mjcf_at_100_random_configurations(aloha: RobotConfig, mjcf) -> None:
+#: Measured 2026-12-16 over 2 000 random configurations: frame position 2.8e-13 m, TCP 3.4e-13 m,
+#: rotation |R - I|_F 5.9e-13 (both arms). The bounds keep ~300x margin for other BLAS/compilers.
+FK_POSITION_TOL_M = 1e-10
+FK_ROTATION_TOL = 1e-10  # |R_urdf^T R_mjcf - I|_F ~ sqrt(2) x angle [rad]
+
+
+def test_fk_matches_mjcf_at_200_random_configurations(aloha: RobotConfig, mjcf) -> None:
+    """Same kinematic chain to round-off: URDF FK equals MuJoCo's body frames and fingertip sites."""
     model, data = mjcf
     fk = ForwardKinematics(aloha)
     lim = aloha.joint_limits(apply_factors=False)
@@ -37,7 +44,7 @@ def test_fk_matches_mjcf_at_100_random_configurations(aloha: RobotConfig, mjcf) 
     frames = {ee.name: model.body(ee.frame).id for ee in aloha.end_effectors}
     sites = {"left": model.site("cali_left_site1").id, "right": model.site("cali_right_site1").id}
     worst_pos = worst_rot = worst_tcp = 0.0
-    for _ in range(100):
+    for _ in range(200):
         q = rng.uniform(lim.lower, lim.upper)
         data.qpos[:16] = q
         mujoco.mj_kinematics(model, data)
@@ -46,25 +53,26 @@ def test_fk_matches_mjcf_at_100_random_configurations(aloha: RobotConfig, mjcf) 
             frame_pose = poses[k] @ np.linalg.inv(ee.tcp_offset)
             body = frames[ee.name]
             worst_pos = max(worst_pos, np.linalg.norm(frame_pose[:3, 3] - data.xpos[body]))
+            # Frobenius norm, not arccos of the trace: arccos(1 - eps) cannot resolve angles below ~1e-8 rad.
             r_err = frame_pose[:3, :3].T @ data.xmat[body].reshape(3, 3)
-            worst_rot = max(worst_rot, np.arccos(np.clip((np.trace(r_err) - 1) / 2, -1, 1)))
+            worst_rot = max(worst_rot, np.linalg.norm(r_err - np.eye(3)))
             worst_tcp = max(worst_tcp, np.linalg.norm(poses[k][:3, 3] - data.site_xpos[sites[ee.name]]))
-    assert worst_pos < 1e-4  # 0.1 mm
-    assert np.degrees(worst_rot) < 0.01
-    assert worst_tcp < 1e-4  # TCP offset = gym-aloha's fingertip calibration site
+    assert worst_pos < FK_POSITION_TOL_M
+    assert worst_rot < FK_ROTATION_TOL
+    assert worst_tcp < FK_POSITION_TOL_M  # TCP offset = gym-aloha's fingertip calibration site
 
 
 def test_fk_detects_a_perturbed_model(aloha: RobotConfig, mjcf) -> None:
-    """Sanity check of the check itself: a 0.01 rad elbow offset is visible (mm level)."""
+    """Sanity check of the check itself: a 1e-7 rad elbow offset is far above the tolerance."""
     model, data = mjcf
     fk = ForwardKinematics(aloha)
     q = aloha.home_joints.copy()
     data.qpos[:16] = q
-    data.qpos[2] += 0.01
+    data.qpos[2] += 1e-7
     mujoco.mj_kinematics(model, data)
     frame_pose = fk.from_joints(q)[0] @ np.linalg.inv(aloha.end_effectors[0].tcp_offset)
     gap = np.linalg.norm(frame_pose[:3, 3] - data.xpos[model.body("vx300s_left/gripper_link").id])
-    assert gap > 1e-3
+    assert gap > 10 * FK_POSITION_TOL_M
 
 
 def test_franka_fk_home_pose_is_plausible(franka: RobotConfig) -> None:
