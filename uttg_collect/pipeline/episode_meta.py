@@ -9,6 +9,15 @@ from uttg_collect.pipeline.episode_metrics import command_metrics, ik_metrics, i
 from uttg_collect.pipeline.rig import Rig
 
 
+#: what the servo counted: ticks the planner had not computed in time, how many of those were sent from the
+#: published plan, and ticks on which the output guard changed the command (all 0 in a healthy episode)
+SERVO_KEYS = ("command_underruns", "underrun_plan_ticks", "guard_acted")
+
+
+def servo_counters(result: EpisodeResult) -> dict[str, int]:
+    return {key: int(result.counters.get(key, 0)) for key in SERVO_KEYS}
+
+
 def episode_meta(rig: Rig, result: EpisodeResult, task: str, labels: dict[str, Any]) -> dict[str, Any]:
     """JSON-able metadata of a finished episode; ``labels`` adds mode/predict as the user chose them."""
     described = rig.describe()
@@ -46,5 +55,6 @@ def episode_meta(rig: Rig, result: EpisodeResult, task: str, labels: dict[str, A
         "inputs": {**inputs, "watchdog_stalls": result.counters.get("watchdog_stalls", 0),
                    "source_stats": result.source_stats},
         "sim": {"clipped_commands": result.counters.get("clipped_commands", 0)},
+        "servo": servo_counters(result),
         "timing": timing_metrics(result.log, result.wall_s, result.sim_s),
     }

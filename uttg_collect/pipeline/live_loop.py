@@ -5,8 +5,10 @@
 - planner process (:mod:`planner_process`): owns the follower and samples it ``command_lookahead_s`` ahead
   of the wall clock (20 ms by default) into a shared command ring, so a slow plan never delays a tick (nor
   holds the GIL);
-- servo thread (``uttg-servo``): at each tick ``t_k`` it sends the command of tick ``k`` (holding the last
-  one, counted, if the planner fell behind), steps the sim to ``t_k+1``, snapshots any dataset frame due,
+- servo thread (``uttg-servo``): at each tick ``t_k`` it sends the command of tick ``k``; if the planner fell
+  behind (counted as an underrun) it evaluates the plan the planner published (:mod:`plan_board`) itself, so
+  the command continues toward the plan's rest instead of holding and jumping; every command passes the
+  output guard (:mod:`command_output`); then it steps the sim to ``t_k+1``, snapshots any dataset frame due,
   publishes the scene, and lets the watchdog and the episode controller look;
 - frames: snapshots are small and queue unbounded, so no frame is dropped and slow rendering or encoding
   never delays a tick. With a :mod:`recorder_process` as the sink they are rendered and written in that
@@ -23,6 +25,7 @@ import threading
 import time
 
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
+from uttg_collect.pipeline.command_output import CommandOutput
 from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn
 from uttg_collect.pipeline.episode_end import EpisodeController, EpisodeEvents, EpisodeOutcome
 from uttg_collect.pipeline.frame_pipe import FramePipe, FrameSnapshot
@@ -108,7 +111,9 @@ def run_episode_live(
     watchdog = InputWatchdog(rig.config.watchdog_s)
     stop = threading.Event()
     state: dict = {"outcome": None}
-    counters = {"command_underruns": 0, "stale_inputs": 0}
+    counters = {"stale_inputs": 0}
+    output = CommandOutput(rig.planning_limits, rig.limits, dt)
+    output.reset(obs.qpos)
 
     def input_loop() -> None:
         while not stop.is_set():
@@ -141,16 +146,12 @@ def run_episode_live(
 
     def servo_loop() -> None:
         frames = FrameSchedule(rig.config.fps)
-        q = obs.qpos.copy()  # at rest where the follower was reset: what tick 0 commands anyway
         k, was_stalled = 0, False
         while True:
             t = k * dt
             late = clock.sleep_until(t)
             planned = planner.command(k)
-            if planned is not None:
-                q = planned
-            elif k > 0:
-                counters["command_underruns"] += 1  # the planner fell behind: hold the last command
+            q = output.send(*planned) if planned is not None else output.continue_plan(planner.board, t)
             env.set_command(q)
             applied = env.command
             log.add_command(t, q, late)
@@ -216,7 +217,7 @@ def run_episode_live(
         success=status.success, max_reward=status.max_reward, scene=scene, log=log,
         follower_stats=follower_stats, source_stats=dict(source.stats),
         counters={"input_rejected": stage.rejected, "watchdog_stalls": watchdog.stalls,
-                  "clipped_commands": status.clipped_commands, **counters},
+                  "clipped_commands": status.clipped_commands, **counters, **output.counters()},
     )
 
 

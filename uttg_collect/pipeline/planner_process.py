@@ -25,6 +25,8 @@ from multiprocessing import shared_memory
 
 import numpy as np
 
+from uttg_collect.pipeline.plan_board import PlanBoard, board_size
+
 logger = logging.getLogger(__name__)
 
 SLOTS = 1024
@@ -37,7 +39,8 @@ class PlannerProcessError(RuntimeError):
 
 
 def _ring(shm: shared_memory.SharedMemory, width: int) -> np.ndarray:
-    return np.ndarray((SLOTS, width + 1), dtype=np.float64, buffer=shm.buf)
+    """Slot = (tick index, q, qd, qdd): the servo's output guard needs the plan's velocity and acceleration."""
+    return np.ndarray((SLOTS, 3 * width + 1), dtype=np.float64, buffer=shm.buf)
 
 
 def _make_solver(ik: dict | None, rate_in: float):
@@ -51,12 +54,17 @@ def _make_solver(ik: dict | None, rate_in: float):
                       1.0 / rate_in)
 
 
-def _planner_main(shm_name: str, width: int, spec: str, limits, groups, rate_in: float, rate_out: float,
-                  lookahead: int, ik: dict | None, inbox, outbox) -> None:
+#: what one bad sample can raise inside IK or the follower; anything else is a bug and ends the episode
+SAMPLE_ERRORS = (ValueError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits, groups, rate_in: float,
+                  rate_out: float, lookahead: int, ik: dict | None, inbox, outbox) -> None:
     """Child entry point (see module docstring)."""
     from uttg_collect.methods import make_follower
     from uttg_collect.pipeline.episode import follower_summary
-    from uttg_collect.trajectory.follower import InvalidTargetError
+    from uttg_collect.pipeline.plan_board import PlanBoard
+    from uttg_collect.trajectory.piecewise import end_time, evaluate
 
     solver = _make_solver(ik, rate_in)
 
@@ -65,22 +73,54 @@ def _planner_main(shm_name: str, width: int, spec: str, limits, groups, rate_in:
     with contextlib.suppress(OSError):
         os.nice(NICE)  # its lookahead absorbs delays; the servo thread must win the CPU when it wakes
     shm = shared_memory.SharedMemory(name=shm_name)
+    board_shm = shared_memory.SharedMemory(name=board_name)
     ring = _ring(shm, width)
+    board = PlanBoard(board_shm.buf)
     dt = 1.0 / rate_out
-    follower, epoch, k = None, 0.0, 0
+    follower, epoch, k, version = None, 0.0, 0, None
+    counters = {"skipped_ticks": 0, "sample_errors": 0, "plan_errors": 0}
     parent = os.getppid()
     outbox.put(("ready",))
+
+    def restart_at_rest(err: BaseException) -> None:
+        """The follower failed: the servo finishes the published plan to its rest; a new follower starts there."""
+        nonlocal follower, k, version
+        counters["plan_errors"] += 1
+        logger.warning("planner: re-plan failed (%s: %s); the command finishes its plan and restarts from rest",
+                       type(err).__name__, err)
+        plan = follower.plan() if follower is not None else None
+        rest_t = max(end_time(plan), k * dt) if plan else k * dt
+        rest_q = evaluate(plan, rest_t, width) if plan else ring[(k - 1) % SLOTS, 1 : 1 + width].copy()
+        follower = make_follower(spec, limits, rate_in, rate_out, groups=groups)
+        follower.reset(rest_t, rest_q)
+        k, version = int(np.ceil(rest_t / dt - 1e-9)), None
+
     try:
         while True:
             timeout = 1.0  # idle: look for a dead parent (SIGKILL) once a second
             if os.getppid() != parent:
                 return
             if follower is not None:
-                horizon = int((time.perf_counter() - epoch) / dt) + lookahead
+                now_tick = int((time.perf_counter() - epoch) / dt)
+                horizon = now_tick + lookahead
                 while k <= horizon:
-                    q = follower.state(k * dt)[0]
-                    ring[k % SLOTS, 1:] = q
-                    ring[k % SLOTS, 0] = k  # written last: the slot is complete once its index matches
+                    passed = int((time.perf_counter() - epoch) / dt)
+                    if k <= passed:  # behind: the servo continued the published plan; never re-plan the past
+                        counters["skipped_ticks"] += passed + 1 - k
+                        k = passed + 1
+                    try:
+                        q, qd, qdd = follower.state(k * dt)
+                        if follower.plan_version != version:
+                            version = follower.plan_version
+                            plan = follower.plan()
+                            if plan is not None:
+                                board.publish(plan, k * dt)  # before the first command computed from it
+                    except SAMPLE_ERRORS as err:
+                        restart_at_rest(err)
+                        continue
+                    slot = ring[k % SLOTS]
+                    slot[1 : 1 + width], slot[1 + width : 1 + 2 * width], slot[1 + 2 * width :] = q, qd, qdd
+                    slot[0] = k  # written last: the slot is complete once its index matches
                     k += 1
                 timeout = max(0.0, epoch + (k - lookahead) * dt - time.perf_counter())
             try:
@@ -99,8 +139,9 @@ def _planner_main(shm_name: str, width: int, spec: str, limits, groups, rate_in:
                     else:
                         target = msg[3]
                     status = follower.push(stamp, target).value
-                except (ValueError, InvalidTargetError) as err:  # a bad pose (InvalidPoseError) or target
-                    target, status, reason = None, "invalid", str(err)
+                except SAMPLE_ERRORS as err:  # a bad pose (InvalidPoseError), target, or an overflow in IK
+                    counters["sample_errors"] += 1
+                    target, status, reason = None, "invalid", f"{type(err).__name__}: {err}"
                 outbox.put(("push", row, status, target if kind == "pose" else None, *errors, reason))
             elif kind == "start":
                 _, q0, epoch = msg
@@ -108,9 +149,11 @@ def _planner_main(shm_name: str, width: int, spec: str, limits, groups, rate_in:
                 follower.reset(0.0, np.asarray(q0, dtype=float))
                 if solver is not None:
                     solver.reset(q0)
-                k = 0
+                k, version = 0, None
+                counters = dict.fromkeys(counters, 0)
             elif kind == "end":
-                outbox.put(("ended", follower_summary(follower) if follower is not None else {}))
+                summary = follower_summary(follower) if follower is not None else {}
+                outbox.put(("ended", {**summary, **counters}))
                 follower = None
             elif kind == "quit":
                 return
@@ -118,7 +161,9 @@ def _planner_main(shm_name: str, width: int, spec: str, limits, groups, rate_in:
         outbox.put(("error", f"{type(err).__name__}: {err}"))
     finally:
         del ring
+        board = None
         shm.close()
+        board_shm.close()
 
 
 class PlannerProcess:
@@ -129,13 +174,16 @@ class PlannerProcess:
         """``ik``: ``{"robot": name or path, "posture_weight": w}`` to solve pose samples here (``push_pose``)."""
         ctx = mp.get_context("spawn")  # never fork a process that holds GL contexts and threads
         self.width = width
-        self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * (width + 1) * 8)
+        self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * (3 * width + 1) * 8)
         self._ring = _ring(self._shm, width)
         self._ring[:, 0] = -1
+        self._board_shm = shared_memory.SharedMemory(create=True, size=board_size())
+        self.board = PlanBoard(self._board_shm.buf)
+        self.board.clear()
         self._inbox, self._outbox = ctx.Queue(), ctx.Queue()
         groups = None if groups is None else tuple(tuple(g) for g in groups)
         self._proc = ctx.Process(target=_planner_main, name="uttg-planner", daemon=True,
-                                 args=(self._shm.name, width, spec, limits, groups, rate_in, rate_out, lookahead,
+                                 args=(self._shm.name, self._board_shm.name, width, spec, limits, groups, rate_in, rate_out, lookahead,
                                        ik, self._inbox, self._outbox))
         self._proc.start()
         self.error: str | None = None
@@ -157,6 +205,7 @@ class PlannerProcess:
     def start_episode(self, q0: np.ndarray, epoch: float) -> None:
         """Reset the follower at ``q0``; tick ``k`` is due at ``epoch + k / rate_out`` (``perf_counter``)."""
         self._ring[:, 0] = -1
+        self.board.clear()
         self._inbox.put(("start", np.asarray(q0, dtype=float), float(epoch)))
 
     def push(self, row: int, stamp: float, target: np.ndarray) -> None:
@@ -167,13 +216,20 @@ class PlannerProcess:
         self._inbox.put(("pose", row, float(stamp), np.asarray(poses, dtype=float),
                          None if gripper is None else np.asarray(gripper, dtype=float)))
 
-    def command(self, k: int) -> np.ndarray | None:
-        """The command of tick ``k`` if the planner has written it (never blocks)."""
+    def command(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Position, velocity, acceleration of tick ``k`` if the planner has written it (never blocks)."""
         slot = self._ring[k % SLOTS]
         if slot[0] != k:
             return None
-        q = slot[1:].copy()
-        return q if slot[0] == k else None
+        values = slot[1:].copy()
+        if slot[0] != k:
+            return None
+        w = self.width
+        return values[:w], values[w : 2 * w], values[2 * w :]
+
+    @property
+    def pid(self) -> int | None:
+        return self._proc.pid
 
     def results(self) -> list[tuple]:
         """``(row, status, target, ik pos err mm, ik rot err deg, reason)`` of the pushes handled since the
@@ -220,5 +276,7 @@ class PlannerProcess:
                 self._proc.join(timeout=2.0)
         finally:
             del self._ring
-            self._shm.close()
-            self._shm.unlink()
+            self.board = None
+            for shm in (self._shm, self._board_shm):
+                shm.close()
+                shm.unlink()

@@ -1,7 +1,7 @@
 """One episode on the simulated clock: deterministic, single-threaded, as fast as the machine allows.
 
 Per output tick ``t_k = k / f_out``: poll the source for samples that arrived by ``t_k`` -> input stage (IK)
--> ``follower.push``; ``q_k = follower.state(t_k)`` -> ``env.set_command``; take every dataset frame that
+-> ``follower.push``; ``q_k = follower.state(t_k)`` -> output guard (:mod:`command_output`) -> ``env.set_command``; take every dataset frame that
 falls in ``[t_k, t_k+1)`` (advance the physics to its instant, measure, render, hand to the sink); advance
 the physics to ``t_k+1``; ask the episode controller whether to go on. Frames are rendered and written on
 a thread of their own (:mod:`frame_pipe`), which changes nothing in the result, only the speed.
@@ -14,6 +14,7 @@ import logging
 import time
 
 from uttg_collect.pipeline.clocks import SimClock
+from uttg_collect.pipeline.command_output import CommandOutput
 from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn, follower_summary
 from uttg_collect.pipeline.episode_end import EpisodeController, EpisodeEvents
 from uttg_collect.pipeline.episode_log import EpisodeLog
@@ -62,6 +63,8 @@ def run_episode_sim(
     stage.reset(obs.qpos, log)
     source.start_episode(EpisodeContext(spec.index, spec.seed, EnvSceneView(env, rig.fk_action), scene))
     dt = 1.0 / rig.config.output_rate
+    output = CommandOutput(rig.planning_limits, rig.limits, dt)
+    output.reset(obs.qpos)
     controller = EpisodeController(spec.time_limit_s, dt, events, tail_s=rig.config.tail_s)
     watchdog = InputWatchdog(rig.config.watchdog_s)
     frames = FrameSchedule(rig.config.fps)
@@ -79,7 +82,7 @@ def run_episode_sim(
                     if target is not None:
                         push_target(follower, log, watchdog, t, row, stamp, target)
                 watchdog.stalled(t)
-            q = follower.state(t)[0]
+            q = output.send(*follower.state(t))
             env.set_command(q)
             applied = env.command  # clipped into the robot's range: what the dataset stores as the action
             log.add_command(t, q)
@@ -110,5 +113,5 @@ def run_episode_sim(
         success=status.success, max_reward=status.max_reward, scene=scene, log=log,
         follower_stats=follower_summary(follower), source_stats=dict(source.stats),
         counters={"input_rejected": stage.rejected, "watchdog_stalls": watchdog.stalls,
-                  "clipped_commands": status.clipped_commands},
+                  "clipped_commands": status.clipped_commands, "guard_acted": output.guard_acted},
     )

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from uttg_collect.trajectory.piecewise import PiecewisePolynomial
+
 
 class ChainedTrajectory:
     def __init__(self, first, second) -> None:
@@ -23,6 +25,9 @@ class ChainedTrajectory:
     @property
     def end_position(self) -> np.ndarray:
         return self.second.end_position
+
+    def piecewise(self) -> PiecewisePolynomial:
+        return self.first.piecewise().then(self.second.piecewise())
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.first.state(t) if t < self.second.start_time else self.second.state(t)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uttg_collect.trajectory.piecewise import PiecewisePolynomial
 from uttg_collect.trajectory.smoothing_spline import SplineSolution
 
 _PLUS_MINUS = np.array([[1.0], [-1.0]])
@@ -79,6 +80,12 @@ class CubicTrajectory:
         qd = b + x * (m + 0.5 * x * j)
         qdd = m + x * j
         return q, qd, qdd
+
+    def piecewise(self) -> PiecewisePolynomial:
+        """The plan as plain coefficients (what the live servo evaluates when the planner falls behind)."""
+        coeffs = np.stack([self.values[:-1], self._b, 0.5 * self.accelerations[:-1], self._j / 6.0], axis=1)
+        return PiecewisePolynomial.from_pieces(self.start_time + self.times[:-1], self.start_time + self.times[1:],
+                                               coeffs)
 
     def jerk(self, t: float) -> np.ndarray:
         """Jerk at ``t`` (constant on each piece, zero outside the plan)."""

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.piecewise import GroupedPlan
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -116,6 +117,19 @@ class Follower(ABC):
         t = float(t)
         self._last_time = max(self._last_time, t)
         return self._state(t)
+
+    def plan(self) -> GroupedPlan | None:
+        """The running plan as coefficients (it ends at rest), or None for a method without one.
+
+        What the live servo continues on its own when the planner falls behind; valid until the next
+        ``push``/``state`` call changes it (``plan_version``).
+        """
+        return None
+
+    @property
+    def plan_version(self) -> int:
+        """Changes whenever the running plan may have changed."""
+        return self.stats.plans
 
     def _validated(self, q: np.ndarray) -> np.ndarray:
         arr = np.asarray(q, dtype=float)

@@ -28,6 +28,7 @@ import numpy as np
 from uttg_collect.trajectory.chained import ChainedTrajectory
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.piecewise import GroupedPlan, PiecewisePolynomial
 from uttg_collect.trajectory.plan_builder import PlanRequest, build_plan
 from uttg_collect.trajectory.ptp import plan_ptp
 
@@ -169,6 +170,17 @@ class OnlineGenerator(Follower):
         else:
             self._advance_rapid(t)
         return self._plan.state(t)
+
+    def plan(self) -> GroupedPlan | None:
+        columns = np.arange(self.num_joints)
+        if self._plan is None:
+            if self._hold is None:
+                return None
+            rest = np.zeros((1, 1, self.num_joints))
+            rest[0, 0] = self._hold
+            return [(columns, PiecewisePolynomial.from_pieces(np.array([self._last_time]),
+                                                              np.array([self._last_time]), rest))]
+        return [(columns, self._plan.piecewise().since(self._last_time))]
 
     # -- start-up ---------------------------------------------------------------------------------
     def _start_with_ptp(self, t: float) -> None:

@@ -14,6 +14,7 @@ import numpy as np
 
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.piecewise import GroupedPlan
 
 
 class GroupedFollower(Follower):
@@ -37,6 +38,19 @@ class GroupedFollower(Follower):
     @property
     def plans(self) -> int:
         return sum(m.stats.plans for m in self.members)
+
+    def plan(self) -> GroupedPlan | None:
+        out = []
+        for group, member in zip(self.groups, self.members):
+            plan = member.plan()
+            if plan is None:
+                return None
+            out += [(group[columns], poly) for columns, poly in plan]
+        return out
+
+    @property
+    def plan_version(self) -> int:
+        return self.plans
 
     def _reset(self, t: float, q: np.ndarray) -> None:
         for group, member in zip(self.groups, self.members):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.piecewise import PiecewisePolynomial
 
 # Peak factors of the rest-to-rest quintic sigma(u) = 10u^3 - 15u^4 + 6u^5.
 _VEL_PEAK = 15.0 / 8.0
@@ -79,6 +80,11 @@ class QuinticTrajectory:
         qd = c[1] + x * (2 * c[2] + x * (3 * c[3] + x * (4 * c[4] + x * 5 * c[5])))
         qdd = 2 * c[2] + x * (6 * c[3] + x * (12 * c[4] + x * 20 * c[5]))
         return q, qd, qdd
+
+    def piecewise(self) -> PiecewisePolynomial:
+        """The move as one piece of plain coefficients (see :mod:`uttg_collect.trajectory.piecewise`)."""
+        return PiecewisePolynomial.from_pieces(np.array([self.start_time]), np.array([self.end_time]),
+                                               self.coeffs[None])
 
     def position_range(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact minimum and maximum position per joint over the move."""

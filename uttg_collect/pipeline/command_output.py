@@ -1,0 +1,59 @@
+"""What the servo sends, on either clock: the desired command through the output guard, into the robot's range.
+
+- the desired command comes from the follower (sim clock), the planner's ring, or — when the planner fell behind
+  (wall clock) — the published plan, evaluated here (:mod:`plan_board`): an underrun continues the plan toward
+  its rest, it never holds and jumps;
+- :class:`~uttg_collect.trajectory.output_guard.OutputGuard` keeps every step within the velocity, acceleration
+  and jerk limits of the planner (the last line of defence; it counts the ticks it acts on);
+- the result is clipped into the robot's own position range: grippers are planned with a margin beyond 0..1
+  (see ``rig.planning_limits``) and sent, stored and recorded inside 0..1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.output_guard import OutputGuard
+from uttg_collect.trajectory.piecewise import evaluate_state
+
+
+class CommandOutput:
+    """``reset(q)`` at rest, then ``send(...)`` or ``continue_plan(board, t)`` once per tick."""
+
+    def __init__(self, planning_limits: JointLimits, robot_limits: JointLimits, dt: float) -> None:
+        self.guard = OutputGuard(planning_limits, dt)
+        self.lower, self.upper = robot_limits.lower, robot_limits.upper
+        self.num_joints = planning_limits.num_joints
+        self.underruns = 0  # ticks the planner had not computed in time
+        self.plan_ticks = 0  # of those, ticks sent from the published plan
+        self._plan = None
+
+    def reset(self, q: np.ndarray) -> None:
+        self.guard.reset(q)
+        self.underruns = self.plan_ticks = 0
+        self._plan = None
+
+    def send(self, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None) -> np.ndarray:
+        """The command to send for the desired state (``qd``/``qdd`` when known, as a plan gives them)."""
+        return np.clip(self.guard.command(q, qd, qdd), self.lower, self.upper)
+
+    def continue_plan(self, board, t: float) -> np.ndarray:
+        """An underrun at ``t``: the newest plan in effect then, or (none readable) the last one used."""
+        self.underruns += 1
+        plan = board.plan_at(t)
+        if plan is not None:
+            self._plan = plan
+        if self._plan is None:  # nothing published yet: stay where the last command was, at rest
+            q = self.guard.state[0]
+            return self.send(q, np.zeros_like(q), np.zeros_like(q))
+        self.plan_ticks += 1
+        return self.send(*evaluate_state(self._plan, t, self.num_joints))
+
+    @property
+    def guard_acted(self) -> int:
+        return self.guard.acted
+
+    def counters(self) -> dict[str, int]:
+        return {"command_underruns": self.underruns, "underrun_plan_ticks": self.plan_ticks,
+                "guard_acted": self.guard_acted}
