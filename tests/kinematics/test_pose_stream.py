@@ -38,3 +38,34 @@ def test_single_arm_stream_accepts_n_4_4(franka: RobotConfig, franka_ik: PoseIK)
     poses = franka_ik.forward(actions)[:, 0]  # (N, 4, 4)
     res = solve_pose_stream(franka_ik, t, poses)
     assert res.n_invalid == 0 and res.pos_err_mm.max() < 0.5
+
+
+# ---- workspace bound of the pose stream (kinematics.workspace) ---------------------------------------------
+@pytest.mark.parametrize("name", ["aloha", "franka"])
+def test_reach_bound_holds_for_every_sampled_configuration_and_is_tight(name: str, request) -> None:
+    from uttg_collect.kinematics.fk import ForwardKinematics
+    from uttg_collect.kinematics.workspace import arm_reaches
+
+    robot: RobotConfig = request.getfixturevalue(name)
+    reaches = arm_reaches(robot)
+    limits = robot.joint_limits(apply_factors=False)
+    q = np.random.default_rng(7).uniform(limits.lower, limits.upper, (2000, robot.num_joints))
+    tcp = ForwardKinematics(robot).from_joints(q)[:, :, :3, 3]
+    assert len(reaches) == len(robot.end_effectors)
+    for k, arm in enumerate(reaches):
+        distance = np.linalg.norm(tcp[:, k] - arm.center, axis=1)
+        assert distance.max() <= arm.reach + 1e-9  # a strict upper bound: no reachable pose is rejected
+        assert distance.max() >= 0.85 * arm.reach  # and not a vacuous one
+
+
+def test_aloha_arms_are_centred_on_their_shoulders(aloha: RobotConfig) -> None:
+    from uttg_collect.kinematics.workspace import arm_reaches, reaches_for
+
+    left, right = arm_reaches(aloha)
+    assert left.center == pytest.approx([-0.469, 0.5, 0.079], abs=1e-3)
+    assert right.center == pytest.approx([0.469, 0.5, 0.079], abs=1e-3)
+    # vx300s: 0.048 + hypot(0.06, 0.3)... summed link offsets from the waist to the TCP
+    assert left.reach == pytest.approx(right.reach) and 0.8 < left.reach < 0.95
+    by_layout = reaches_for(None, aloha.action_names, 2)
+    assert by_layout is not None and [r.reach for r in by_layout] == pytest.approx([left.reach, right.reach])
+    assert reaches_for(None, tuple(f"j{i}" for i in range(14)), 2) is None

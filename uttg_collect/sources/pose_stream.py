@@ -258,7 +258,7 @@ class PoseStreamSource(Source):
                     logger.error(self._failure)
                 return
             try:
-                self._handle(data, self.context.now())
+                self.handle(data, self.context.now())
             except Exception:  # noqa: BLE001 - a sender must never be able to kill the receiver
                 self.count("errors")
                 logger.warning("pose_stream: datagram handling failed (counted in 'errors')", exc_info=True)
@@ -269,7 +269,8 @@ class PoseStreamSource(Source):
         if self.stats[key] <= 3:
             logger.warning("pose_stream: dropped a datagram (%s)%s", kind, f": {detail}" if detail else "")
 
-    def _handle(self, data: bytes, arrival: float) -> None:
+    def handle(self, data: bytes, arrival: float) -> None:
+        """Process one datagram as if it arrived at pipeline time ``arrival`` (the receive thread calls this)."""
         self.count("received")
         if len(data) > self.max_datagram:
             self._drop("oversize", f"{len(data)} bytes > --source.max_datagram {self.max_datagram}")
