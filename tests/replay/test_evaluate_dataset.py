@@ -38,7 +38,8 @@ def test_report_flags_the_jerky_episode(evaluated: tuple[Path, int, dict]) -> No
     assert code == 0
     assert report["summary"]["episodes"] == 3 and report["summary"]["readable"] == 3
     jerky = report["flagged"][str(JERKY)]
-    assert any("jerk RMS outlier" in r for r in jerky) and any("MAV outlier" in r for r in jerky)
+    assert any("jerk RMS outlier" in r for r in jerky)
+    assert any("output guard acted" in r for r in jerky)  # zoh steps: the guard held them to the limits
     for smooth in (0, 1):  # flagged only because 2 s episodes cannot finish the task
         assert not any("outlier" in r for r in report["flagged"][str(smooth)])
         assert any("task failed" in r for r in report["flagged"][str(smooth)])
@@ -46,9 +47,11 @@ def test_report_flags_the_jerky_episode(evaluated: tuple[Path, int, dict]) -> No
     ep0, ep2 = _episode(report, 0), _episode(report, JERKY)
     assert ep0["command_source"] == "recorded" and ep0["ik_pos_err_mm_p95"] > 0  # pose input through IK
     assert ep0["input_samples"] == ep0["input_accepted"] > 0 and ep0["input_dropped"] == 0
-    assert ep0["limit_violations_command"] == 0 and ep2["limit_violations_command"] > 0  # zoh ignores the limits
+    # zoh ignores the limits; what was sent kept them because the output guard acted
+    assert ep0["limit_violations_command"] == 0 and ep2["limit_violations_command"] == 0
+    assert ep0["guard_acted"] == 0 and ep2["guard_acted"] > 0 and ep0["command_underruns"] == 0
     assert "ik_pos_err_mm_p95" not in ep2  # joint input: no IK
-    assert ep2["action_jerk_rms"] > 10 * ep0["action_jerk_rms"]
+    assert ep2["action_jerk_rms"] > 1.5 * ep0["action_jerk_rms"]
     assert ep0["video_frames"] == {"observation.images.top": 100}
     for name in ("worst_episode.png", "histograms.png", "episodes_overview.png"):
         assert (out / name).read_bytes()[:8] == PNG_MAGIC

@@ -27,7 +27,7 @@ SUMMARY_KEYS = (
     "action_mav", "action_jerk_rms", "command_mav", "command_jerk_rms", "latency_ms", "tracking_error_mrad",
     "tracking_error_lag0_mrad", "max_error_mrad", "state_error_mrad", "limit_violations_command",
     "limit_violations_action", "clipped_commands", "ik_pos_err_mm_p95", "ik_rot_err_deg_p95", "input_dropped",
-    "input_invalid", "input_rate_hz", "duration_s",
+    "input_invalid", "input_rate_hz", "duration_s", "command_underruns", "guard_acted",
 )
 
 

@@ -144,7 +144,8 @@ def episode_quality(frames: EpisodeFrames, record: EpisodeRecord | None, layout:
     f.update(success=outcome.get("success"), max_reward=outcome.get("max_reward"), end_reason=outcome.get("reason"),
              method=record.method, mode=record.meta.get("mode"), input_hz=record.rate("input_hz"),
              output_hz=record.rate("output_hz"),
-             clipped_commands=(record.meta.get("sim") or {}).get("clipped_commands"))
+             clipped_commands=(record.meta.get("sim") or {}).get("clipped_commands"),
+             **(record.meta.get("servo") or {}))
     commands = None
     if record.has_commands:
         commands = (np.asarray(record.arrays["command_t"], float), np.asarray(record.arrays["command_q"], float))

@@ -54,6 +54,19 @@ def robust_scale(values: dict[int, float], key: str, z_threshold: float) -> Robu
     return RobustScale(key, float(np.exp(median)), mad, limit, z)
 
 
+#: figures that must be 0 in an episode whose commands a robot could have been sent as they are
+SAFETY_KEYS = {
+    "limit_violations_command": "commands beyond the limits",
+    "command_underruns": "servo underruns (the planner fell behind)",
+    "guard_acted": "output guard acted",
+}
+
+
+def safety_reasons(figures: dict) -> list[str]:
+    """A flag for every non-zero safety figure (see ``SAFETY_KEYS``)."""
+    return [f"{label}: {figures[key]}" for key, label in SAFETY_KEYS.items() if figures.get(key)]
+
+
 def flag_episodes(
     episodes: Iterable[EpisodeQuality], rules: FlagRules
 ) -> tuple[dict[int, list[str]], dict[str, RobustScale]]:
@@ -71,6 +84,7 @@ def flag_episodes(
             reasons.append("unreadable: " + "; ".join(q.problems))
         elif q.problems:
             reasons.append("damaged: " + "; ".join(q.problems))
+        reasons += safety_reasons(q.figures)
         if rules.flag_failed and q.figures.get("success") is False:
             reasons.append(f"task failed (max reward {q.figures.get('max_reward')})")
         for key, label in ROUGHNESS_KEYS.items():

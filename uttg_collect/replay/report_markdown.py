@@ -32,6 +32,8 @@ SUMMARY_ROWS: dict[str, str] = {
     "state_error_mrad": "mean |measured − commanded| [mrad]",
     "limit_violations_command": "command samples × joints beyond v/a/j/position limits",
     "clipped_commands": "commands the sim clipped into range (grippers: expected)",
+    "command_underruns": "servo ticks the planner had not computed in time (sent from the published plan)",
+    "guard_acted": "servo ticks on which the output guard held a command to the limits",
     "ik_pos_err_mm_p95": "IK position residual p95 [mm]",
     "ik_rot_err_deg_p95": "IK rotation residual p95 [deg]",
     "input_dropped": "dropped operator inputs (duplicate, out of order, future)",
