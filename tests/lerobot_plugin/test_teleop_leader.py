@@ -13,6 +13,7 @@ import pytest
 from lerobot.teleoperators.config import TeleoperatorConfig
 
 from tests.lerobot_plugin.config_plugin_test_leader import PluginTestLeaderConfig
+from tests.lerobot_plugin.motion_bounds import assert_within_limits, record_commands
 from uttg_collect.lerobot_plugin import Uttg, UttgConfig
 from uttg_collect.lerobot_plugin.errors import KeyMismatchError
 from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
@@ -43,6 +44,31 @@ def _sample(teleop: Uttg, seconds: float, period: float = 0.01) -> tuple[np.ndar
     return np.asarray(stamps), np.asarray(values)
 
 
+def _record_ticks(teleop: Uttg) -> list[tuple[float, np.ndarray]]:
+    """Record every servo tick's command from now on; return once two are in (so every later
+    ``get_action()`` answers a recorded command)."""
+    ticks: list[tuple[float, np.ndarray]] = []
+    record_commands(teleop._session.pipeline, ticks)
+    deadline = time.perf_counter() + 10.0
+    while len(ticks) < 2 and time.perf_counter() < deadline:
+        time.sleep(0.005)
+    assert len(ticks) >= 2, "the servo thread did not tick"
+    return ticks
+
+
+def _assert_no_jump(ticks: list[tuple[float, np.ndarray]], values: np.ndarray, model) -> None:
+    """No jump, judged where it would happen: every servo tick (on the servo's own time grid, which also
+    covers a skip-ahead after a late tick) within the robot's velocity/acceleration limits, and every
+    ``get_action()`` answer one of those tick commands. Grippers: velocity only (their command is clipped
+    into 0..1, see ``test_teleop_sim.GRIPPERS``)."""
+    times = np.array([t for t, _ in ticks])
+    commands = np.array([q for _, q in ticks])
+    assert len(times) > 50
+    assert_within_limits(times, commands, model.action_limits(), skip_acceleration=tuple(model.gripper_indices))
+    published = {q.tobytes() for q in commands}
+    assert all(np.asarray(row, dtype=float).tobytes() in published for row in values)
+
+
 def test_commands_follow_the_inner_teleoperator_keyed_like_the_robot(tmp_path, registry, aloha_model):
     rest = _aloha_rest(aloha_model)
     teleop = _teleop(tmp_path, registry, rest, amplitude=0.05)
@@ -51,6 +77,7 @@ def test_commands_follow_the_inner_teleoperator_keyed_like_the_robot(tmp_path, r
     assert all(t is float for t in teleop.action_features.values())
     teleop.connect()
     try:
+        ticks = _record_ticks(teleop)
         assert list(teleop.get_action()) == expected_keys
         _, values = _sample(teleop, 1.2)
         leader = teleop._session.source.teleop
@@ -65,7 +92,7 @@ def test_commands_follow_the_inner_teleoperator_keyed_like_the_robot(tmp_path, r
     assert np.all(np.isfinite(values))
     assert min(errors) < 0.01  # where the leader was a moment ago (the pipeline's latency, < 0.3 s)
     assert np.ptp(values[:, 0]) > 0.05  # it moved
-    assert np.abs(np.diff(values, axis=0)).max() < 0.05  # smooth: no jumps between consecutive calls
+    _assert_no_jump(ticks, values, aloha_model)
 
 
 def test_inner_teleoperator_with_other_joints_is_refused_at_connect(tmp_path, registry):
@@ -83,6 +110,7 @@ def test_dying_source_decelerates_to_rest_and_says_why(tmp_path, registry, aloha
     caplog.set_level(logging.INFO)
     teleop.connect()
     try:
+        ticks = _record_ticks(teleop)
         stamps, values = _sample(teleop, 2.2)
         held = teleop.get_action()
     finally:
@@ -95,7 +123,7 @@ def test_dying_source_decelerates_to_rest_and_says_why(tmp_path, registry, aloha
     tail = values[t > 1.7]
     assert np.ptp(tail, axis=0).max() < 1e-9  # at rest and holding
     assert np.array([held[k] for k in held]) == pytest.approx(tail[-1], abs=1e-9)
-    assert np.abs(np.diff(values, axis=0)).max() < 0.05  # decelerated, no jump (a loaded CPU may delay ticks)
+    _assert_no_jump(ticks, values, aloha_model)  # decelerated within the limits, on any CPU load
 
 
 @dataclass

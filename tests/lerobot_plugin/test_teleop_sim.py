@@ -10,6 +10,8 @@ import pytest
 from lerobot.utils.utils import log_say
 
 from tests.lerobot_plugin.config_plugin_test_leader import PluginTestLeaderConfig
+from tests.lerobot_plugin.motion_bounds import assert_within_limits, record_commands, worst_ratios
+from uttg_collect.kinematics import load_robot
 from uttg_collect.lerobot_plugin import (
     Uttg,
     UttgConfig,
@@ -36,12 +38,17 @@ def _loop(robot, teleop, frames: int) -> np.ndarray:
     return np.array(actions)
 
 
-def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=UttgSimAlohaConfig) -> np.ndarray:
+def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=UttgSimAlohaConfig,
+                      method: str | None = None, ticks: list | None = None) -> np.ndarray:
+    """``frames`` LeRobot loop iterations; ``ticks`` (if given) receives every (time, command) of the servo."""
     registry = SimRobotRegistry()
     robot = robot_cls(config_cls(cameras={}, calibration_dir=tmp_path), registry=registry)
-    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path), registry=registry)
+    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path, method=method),
+                  registry=registry)
     assert list(teleop.action_features) == list(robot.action_features)
     teleop.connect()  # LeRobot connects the teleoperator first
+    if ticks is not None:  # the sim clock runs inside get_action(): nothing has ticked yet
+        record_commands(teleop._session.pipeline, ticks)
     robot.connect()
     try:
         return _loop(robot, teleop, frames)
@@ -50,12 +57,55 @@ def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=
         robot.disconnect()
 
 
+ALOHA = load_robot("aloha")
+ALOHA_LIMITS = ALOHA.action_limits()
+#: the plugin clips the planned gripper overshoot into 0..1 (issue 17, item 8), which puts a kink (a velocity
+#: step, i.e. an acceleration spike) into the gripper command: measured 2.2 x a_max at the clip instant. The
+#: grippers' velocity is still checked; their acceleration is not until that clip is replaced by planning.
+GRIPPERS = tuple(ALOHA.gripper_indices)
+FRAME_DT = 1.0 / UttgSimAlohaConfig().fps  # simulated seconds per send_action
+
+
 def test_scripted_operator_on_the_sim_clock_is_reproducible(tmp_path):
     first = _scripted_session(tmp_path, 45)
     second = _scripted_session(tmp_path, 45)
     np.testing.assert_allclose(first, second, atol=1e-9)  # independent of the machine's speed (BLAS rounding)
     assert np.ptp(first[:, 7:13], axis=0).max() > 0.1  # the right arm reaches for the cube
-    assert np.abs(np.diff(first, axis=0)).max() < 0.2  # smooth at 30 fps
+    # no jump: every frame-to-frame step within the robot's velocity and acceleration limits at 30 fps
+    assert_within_limits(FRAME_DT * np.arange(len(first)), first, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
+
+
+#: methods whose commands are within the limits by construction (the UTTG ones and the Ruckig baseline)
+LIMITED_METHODS = ["uttg-smooth", "uttg-fast", "uttg-precise+kf", "uttg-rapid", "ruckig"]
+
+
+@pytest.mark.parametrize("method", [*LIMITED_METHODS, "zoh", "linear"])
+def test_scripted_commands_stay_within_the_robot_limits_at_every_servo_tick(tmp_path, method):
+    """Every servo tick (200 Hz) and every frame (30 fps) of the scripted reach, per method, against the
+    ALOHA's own velocity/acceleration limits. The baselines ``zoh`` and ``linear`` do step (that is what
+    they are), so they must fail the same check: the check can fail."""
+    ticks: list[tuple[float, np.ndarray]] = []
+    frames = _scripted_session(tmp_path, 60, method=method, ticks=ticks)
+    times, commands = _unique_ticks(ticks)
+    assert len(times) >= 350  # 2 s of 200 Hz ticks
+    if method in LIMITED_METHODS:
+        v_ratio, a_ratio = assert_within_limits(times, commands, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
+        assert_within_limits(FRAME_DT * np.arange(len(frames)), frames, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
+        assert v_ratio > 0.3 and a_ratio > 0.5  # the reach does load the limits: the bound is not vacuous
+    else:
+        v_ratio, a_ratio = worst_ratios(times, commands, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
+        assert a_ratio > 2.0
+
+
+def _unique_ticks(ticks: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Servo-tick commands in time order; a frame that falls on a tick (within 1 us) is the same sample."""
+    times, commands = [], []
+    for t, q in ticks:
+        if times and t < times[-1] + 1e-6:
+            continue
+        times.append(t)
+        commands.append(q)
+    return np.array(times), np.array(commands)
 
 
 def test_scripted_operator_drives_the_franka(tmp_path):
@@ -90,6 +140,8 @@ def test_a_new_scene_starts_a_new_source_episode(aloha_robot, registry, tmp_path
 def test_source_crash_on_the_sim_clock_decelerates_to_rest(aloha_robot, registry, tmp_path, caplog):
     teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path), registry=registry)
     teleop.connect()
+    ticks: list[tuple[float, np.ndarray]] = []
+    record_commands(teleop._session.pipeline, ticks)
     try:
         _loop(aloha_robot, teleop, 24)
         source = teleop._session.source
@@ -103,7 +155,9 @@ def test_source_crash_on_the_sim_clock_decelerates_to_rest(aloha_robot, registry
         teleop.disconnect()
     assert "tracker lost" in caplog.text and "decelerates to rest" in caplog.text
     assert np.abs(np.diff(after[-10:], axis=0)).max() < 1e-9  # at rest, holding
-    assert np.abs(np.diff(after, axis=0)).max() < 0.2  # no jump
+    # no jump: the stop is within the velocity and acceleration limits at every servo tick and every frame
+    assert_within_limits(*_unique_ticks(ticks), ALOHA_LIMITS, skip_acceleration=GRIPPERS)
+    assert_within_limits(FRAME_DT * np.arange(len(after)), after, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
 
 
 def test_leader_on_the_wall_clock_drives_a_linked_sim_robot(aloha_robot, registry, tmp_path, aloha_model):
