@@ -9,6 +9,7 @@ import pytest
 from scripted import aloha_transfer
 from simple_followers import simple_factory
 
+from tests.lerobot_plugin.motion_bounds import assert_within_limits
 from uttg_collect.cli.evaluate import main as evaluate_main
 from uttg_collect.envs.aloha import AlohaEnv
 from uttg_collect.evaluation.success import (
@@ -111,6 +112,68 @@ def test_benchmark_replay_reproduces_the_recorded_outcome(recording):
     report = report_dict(10.0, 200.0, summaries)
     assert set(report["results"]["zoh"]) >= {"success_rate", "successes", "episodes", "mean_max_reward"}
     assert "replay" in format_table(10.0, 200.0, summaries)
+
+
+def test_uttg_method_through_the_real_follower_factory_solves_the_task_within_limits(recording):
+    """No test-only follower: ``uttg-smooth`` (the default mode) built by ``make_follower`` with the ALOHA's
+    actuator groups and Kalman predictor, fed the recording at 25 Hz. The transfer must succeed as the
+    recording does (and the miss must not), and every command it sent must be within the robot's limits."""
+    from uttg_collect.predict.kalman_predictor import KalmanPredictor
+    from uttg_collect.trajectory.generator import OnlineGenerator
+    from uttg_collect.trajectory.grouped import GroupedFollower
+
+    bench = SuccessBenchmark("aloha_transfer_cube", load_recordings(recording), ["uttg-smooth"], 200.0,
+                             progress=False)
+    real_factory = bench.factory
+    followers, sent = [], []
+
+    def observed(spec, limits, rate_in, rate_out):
+        follower = real_factory(spec, limits, rate_in, rate_out)
+        followers.append(follower)
+        episode: list[tuple[float, np.ndarray]] = []
+        sent.append(episode)
+        state = follower.state
+
+        def recorded_state(t):
+            out = state(t)
+            episode.append((t, out[0].copy()))
+            return out
+
+        follower.state = recorded_state
+        return follower
+
+    bench.factory = observed
+    try:
+        summary = bench.run(25.0)["uttg-smooth"]
+        limits = bench.limits
+    finally:
+        bench.close()
+    assert (summary.successes, summary.episodes) == (1, 2)
+    assert summary.max_rewards[0] == 4 and summary.max_rewards[1] < 4
+    assert summary.failures == {}
+    # the real factory's product: one generator per actuator group, each with the Kalman predictor
+    assert all(isinstance(f, GroupedFollower) for f in followers)
+    members = [g for f in followers for g in f.members]
+    assert len(members) == 2 * 4 and all(isinstance(g, OnlineGenerator) for g in members)
+    assert all(isinstance(g.predictor, KalmanPredictor) for g in members)
+    for episode in sent:
+        times = np.array([t for t, _ in episode])
+        commands = np.array([q for _, q in episode])
+        assert len(times) > 200
+        assert np.all(commands >= limits.lower - 1e-9) and np.all(commands <= limits.upper + 1e-9)
+        v_ratio, _ = assert_within_limits(times, commands, limits)
+        assert v_ratio > 0.2  # the transfer moves the arms: the bound is not vacuous
+
+
+def test_cli_success_with_a_uttg_method(recording, tmp_path):
+    """``uttg-evaluate success --methods uttg-fast`` end to end (the CLI's own factory): episode 3 succeeds."""
+    out = tmp_path / "fast.json"
+    code = evaluate_main(["success", "--input", str(recording), "--task", "aloha_transfer_cube", "--rate-in", "10",
+                          "--rate-out", "200", "--methods", "uttg-fast", "--episodes", "3", "--json", str(out),
+                          "--no-progress"])
+    assert code == 0
+    fast = json.loads(out.read_text())["results"]["uttg-fast"]
+    assert (fast["successes"], fast["episodes"], fast["success_rate"]) == (1, 1, 1.0)
 
 
 def test_cli_writes_json(recording, tmp_path, capsys):

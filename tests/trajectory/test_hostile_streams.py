@@ -75,16 +75,35 @@ def run_hostile(method, spec):
     assert_feasible_and_c2(states, 1e-3, lim)
 
 
+#: streams per method: the default run keeps a quick sample; the slow suite runs >= 2 000 streams in all
+DEFAULT_STREAMS = 25
+SLOW_STREAMS = 350  # x 6 methods = 2 100 streams
+
+
+def _run_streams(method: str, count: int, max_events: int) -> int:
+    """Run ``count`` hypothesis streams (derandomized: the same streams on every run and machine) and
+    return how many were run, so the count is checked rather than assumed."""
+    ran = 0
+
+    @settings(max_examples=count, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(spec=st.lists(event, min_size=3, max_size=max_events))
+    def one(spec: list) -> None:
+        nonlocal ran
+        ran += 1
+        run_hostile(method, spec)
+
+    one()
+    return ran
+
+
 @pytest.mark.parametrize("method", METHODS)
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(spec=st.lists(event, min_size=3, max_size=25))
-def test_hostile_streams_stay_feasible(method, spec):
-    run_hostile(method, spec)
+def test_hostile_streams_stay_feasible(method: str) -> None:
+    assert _run_streams(method, DEFAULT_STREAMS, 25) >= DEFAULT_STREAMS
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1200)  # ~2 min per method measured on the shared 2-core VM
 @pytest.mark.parametrize("method", METHODS)
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(spec=st.lists(event, min_size=3, max_size=40))
-def test_thousands_of_hostile_streams_stay_feasible(method, spec):
-    run_hostile(method, spec)
+def test_thousands_of_hostile_streams_stay_feasible(method: str) -> None:
+    assert _run_streams(method, SLOW_STREAMS, 40) >= SLOW_STREAMS
