@@ -26,7 +26,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import replace
 
-from uttg_collect.predict.kalman_predictor import KalmanPredictor, PredictorConfig
 from uttg_collect.trajectory.baselines import LinearInterpolation, RuckigTracker, ZeroOrderHold
 from uttg_collect.trajectory.follower import Follower
 from uttg_collect.trajectory.grouped import GroupedFollower
@@ -183,6 +182,8 @@ def make_follower(
 
     predictor = None
     if name.endswith("+kf"):
+        from uttg_collect.predict.kalman_predictor import KalmanPredictor, PredictorConfig  # filterpy: ~1-4 s
+
         predictor_config = PredictorConfig(input_period=input_period)
         p_updates = {}
         if "q" in numeric:

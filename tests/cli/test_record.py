@@ -86,7 +86,8 @@ def test_existing_root_is_refused(tmp_path) -> None:
     root = tmp_path / "taken"
     root.mkdir()
     (root / "file").write_text("x")
-    assert main(["--dataset.root", str(root), *SMALL]) == 1
+    assert main(["--dataset.root", str(root), *SMALL]) == 2  # a bad --dataset.root: refused before anything runs
+    assert (root / "file").read_text() == "x"
 
 
 def test_sigterm_discards_the_episode_and_finalizes(tmp_path) -> None:

@@ -105,7 +105,9 @@ def _list(_: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uttg-config", description="Create and inspect robot parameter files.")
+    from uttg_collect.cli.common import OneLineParser
+
+    parser = OneLineParser(prog="uttg-config", description="Create and inspect robot parameter files.")
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = parser.add_subparsers(dest="command", required=True)
     gen = sub.add_parser("generate", help="write a parameter file from a URDF")
@@ -127,13 +129,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Exit codes: 0 done, 2 bad input (a URDF, parameter file or flag that cannot work; one line on stderr)."""
+    import yaml
+
+    from uttg_collect.cli.common import fail
+    from uttg_collect.errors import UttgError
+
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(levelname)s %(message)s")
     try:
         return int(args.func(args))
-    except KinematicsError as exc:
-        log.error("%s", exc)
-        return 1
+    except (KinematicsError, UttgError, yaml.YAMLError, ValueError, OSError) as exc:
+        return fail(f"uttg-config {args.command}", exc)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,9 @@ SUBCOMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uttg-evaluate", description=__doc__.splitlines()[0])
+    from uttg_collect.cli.common import OneLineParser
+
+    parser = OneLineParser(prog="uttg-evaluate", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     for name, module_name in SUBCOMMANDS.items():
         try:
@@ -33,9 +35,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Exit codes: 0 done, 2 bad input (one line on stderr, nothing written); ``dataset`` also 1 (see there)."""
+    from uttg_collect.cli.common import fail
+    from uttg_collect.errors import ConfigError
+
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     args = build_parser().parse_args(argv)
-    return int(args.run(args) or 0)
+    try:
+        return int(args.run(args) or 0)
+    except ConfigError as err:
+        return fail(f"uttg-evaluate {args.command}", err)
 
 
 if __name__ == "__main__":

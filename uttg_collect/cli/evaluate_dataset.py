@@ -29,7 +29,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         help="robust z-score above which MAV / jerk RMS flags an episode (default 3.5)")
     parser.add_argument("--keep-failed", action="store_true", help="do not flag episodes that failed the task")
     parser.add_argument("--skip-video-check", action="store_true", help="do not decode the videos")
-    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True,
+                        help="progress bar (only on a terminal)")
     parser.set_defaults(run=run)
     return parser
 
@@ -44,16 +45,20 @@ def run(args: argparse.Namespace) -> int:
     from uttg_collect.replay.outliers import FlagRules
     from uttg_collect.replay.report_files import write_report
 
-    if not args.z_threshold > 0:
-        logger.error("--z-threshold must be > 0, got %s", args.z_threshold)
-        return 2
+    import math
+    import sys
+
+    from uttg_collect.cli.common import fail
+
+    if not (math.isfinite(args.z_threshold) and args.z_threshold > 0):
+        return fail("uttg-evaluate dataset", f"--z-threshold must be a number > 0, got {args.z_threshold}")
     rules = FlagRules(z_threshold=args.z_threshold, flag_failed=not args.keep_failed)
     try:
         dataset = RecordedDataset(args.root)
-        report = evaluate_dataset(dataset, rules, check_videos=not args.skip_video_check, progress=args.progress)
+        report = evaluate_dataset(dataset, rules, check_videos=not args.skip_video_check,
+                                  progress=args.progress and sys.stderr.isatty())
     except ReplayError as err:
-        logger.error("%s", err)
-        return 2
+        return fail("uttg-evaluate dataset", err)
     drop_hint = None
     if report.flags and not args.drop_flagged:
         filtered = args.root.with_name(args.root.name + "_filtered")

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from uttg_collect.cli.common import non_negative, rate
+
 log = logging.getLogger(__name__)
 
 DEFAULT_METHODS = "zoh,linear,ruckig,uttg-precise,uttg-rapid,uttg-precise+kf,uttg-rapid+kf,uttg-smooth,uttg-fast"
@@ -21,13 +23,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help=".npz with timestamp (N,) and action (N, J) joint targets, or pose (N, [2,] 4, 4) "
                         "[+ gripper (N, [2])] end-effector targets solved through IK; optional episode_index")
     p.add_argument("--robot", default="aloha", help="robot name (aloha, franka) or parameter file path")
-    p.add_argument("--rate-in", type=float, default=25.0, help="input rate the methods see [Hz]")
-    p.add_argument("--rate-out", type=float, default=200.0, help="output (servo) rate [Hz]")
-    p.add_argument("--input-rate", type=float, default=None, help="native rate when the file has no timestamp")
+    p.add_argument("--rate-in", type=rate, default=25.0,
+                   help="input rate the methods see [Hz]; > 0 and at most the recording's own rate")
+    p.add_argument("--rate-out", type=rate, default=200.0, help="output (servo) rate [Hz]; >= --rate-in")
+    p.add_argument("--input-rate", type=rate, default=None, help="native rate when the file has no timestamp")
     p.add_argument("--methods", default=DEFAULT_METHODS, help="comma-separated; parameters as name:key=value")
     p.add_argument("--episodes", default=None, help="comma-separated episode positions (0-based), default all")
-    p.add_argument("--delay-ms", type=float, default=0.0, help="transport delay added to every input")
-    p.add_argument("--jitter-ms", type=float, default=0.0, help="uniform arrival jitter (+-) added to every input")
+    p.add_argument("--delay-ms", type=non_negative, default=0.0, help="transport delay added to every input")
+    p.add_argument("--jitter-ms", type=non_negative, default=0.0, help="uniform arrival jitter (+-) added to every input")
     p.add_argument("--json", default=None, help="write the JSON result to this file ('-' = stdout)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: reference, input and outputs for one joint")
     p.add_argument("--plot-joint", type=int, default=1, help="joint index for --plot")
@@ -41,7 +44,9 @@ def _parse_episodes(text: str | None) -> list[int] | None:
     try:
         return [int(x) for x in text.split(",") if x.strip()]
     except ValueError as err:
-        raise SystemExit(f"--episodes must be comma-separated integers, got {text!r}") from err
+        from uttg_collect.errors import ConfigError
+
+        raise ConfigError(f"--episodes must be comma-separated integers, got {text!r}") from err
 
 
 def _table(results: dict, rate_in: float, rate_out: float) -> str:
@@ -56,32 +61,56 @@ def _table(results: dict, rate_in: float, rate_out: float) -> str:
     return "\n".join(lines)
 
 
+def _native_rate(episodes: list) -> float:
+    """The recording's own sample rate [Hz] (median over all episodes' stamp steps)."""
+    steps = np.concatenate([np.diff(np.asarray(ep.times, dtype=float)) for ep in episodes])
+    steps = steps[np.isfinite(steps) & (steps > 0)]
+    return float(1.0 / np.median(steps)) if steps.size else float("inf")
+
+
 def run(args: argparse.Namespace) -> int:
+    from uttg_collect.cli.common import fail
+    from uttg_collect.cli.record_args import check_npz
+    from uttg_collect.errors import ConfigError
     from uttg_collect.evaluation.recording import RecordingError, load_joint_stream, select_episodes
-    from uttg_collect.evaluation.stream import benchmark
+    from uttg_collect.evaluation.stream import benchmark, check_rates
     from uttg_collect.kinematics.robot_config import load_robot
+    from uttg_collect.cli.common import dry_run_method
     from uttg_collect.methods import UnknownMethodError, parse_method
 
     from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream, solve_episodes
-    from uttg_collect.kinematics.errors import RobotConfigError
+    from uttg_collect.kinematics.errors import KinematicsError
 
+    prog = "uttg-evaluate stream"
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     inputs, ik_summary = None, {}
     try:
+        if not methods:
+            raise ConfigError("--methods is empty; give a comma-separated list such as zoh,linear,uttg-smooth")
+        check_rates(args.rate_in, args.rate_out, args.delay_ms / 1000.0, args.jitter_ms / 1000.0)
         for m in methods:
             parse_method(m)
         robot = load_robot(args.robot)
-        if not args.input.is_file():
-            raise RecordingError(f"input file {args.input} does not exist")
+        limits = robot.action_limits()
+        for m in methods:  # every parameter checked (e.g. mu in (0, 1)) before any work or output
+            dry_run_method(m, limits, args.rate_in, args.rate_out, robot.actuator_groups, robot.home_action)
+        check_npz("--input", args.input)
         wanted = _parse_episodes(args.episodes)
-        if is_pose_file(args.input):
-            pose_episodes = select_episodes(load_pose_stream(args.input, args.input_rate), wanted)
-            episodes, inputs, ik_summary = solve_episodes(robot, pose_episodes, args.rate_in)
+        pose_file = is_pose_file(args.input)
+        loaded = load_pose_stream(args.input, args.input_rate) if pose_file else load_joint_stream(args.input,
+                                                                                                 args.input_rate)
+        native = _native_rate(loaded)
+        if args.rate_in > native * 1.001:
+            raise ConfigError(f"--rate-in {args.rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
+                              f"give at most {native:.4g}")
+        if pose_file:
+            episodes, inputs, ik_summary = solve_episodes(robot, select_episodes(loaded, wanted), args.rate_in)
         else:
-            episodes = select_episodes(load_joint_stream(args.input, args.input_rate), wanted)
-    except (UnknownMethodError, RecordingError, RobotConfigError) as err:
-        print(f"uttg-evaluate stream: {err}", file=sys.stderr)
-        return 2
+            episodes = select_episodes(loaded, wanted)
+    except (UnknownMethodError, RecordingError, KinematicsError, ConfigError) as err:
+        return fail(prog, err)
+    except (ValueError, KeyError, OSError) as err:  # a file whose arrays do not fit the layout
+        return fail(prog, f"--input {args.input}: {type(err).__name__}: {err}")
     if episodes[0].values.shape[1] != robot.action_dim:
         print(
             f"uttg-evaluate stream: {args.input} has {episodes[0].values.shape[1]}-D actions but robot "
@@ -89,7 +118,6 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    limits = robot.action_limits()
     joints = np.asarray(robot.arm_indices)
     bench = benchmark(
         episodes, methods, args.rate_in, args.rate_out, limits, joints,

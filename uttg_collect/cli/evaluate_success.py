@@ -15,6 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from uttg_collect.cli.common import rate
+
 logger = logging.getLogger(__name__)
 
 DEFAULT_METHODS = "replay,zoh,linear,uttg-smooth,uttg-fast,uttg-rapid+kf"
@@ -23,25 +25,50 @@ TASK_NAMES = ("aloha_transfer_cube", "aloha_insertion", "franka_pick_cube")  # =
 
 def _int_list(text: str) -> list[int]:
     out: list[int] = []
-    for part in text.split(","):
-        if "-" in part.strip()[1:]:
-            lo, hi = part.split("-", 1)
-            out.extend(range(int(lo), int(hi) + 1))
-        elif part.strip():
-            out.append(int(part))
+    try:
+        for part in text.split(","):
+            if "-" in part.strip()[1:]:
+                lo, hi = part.split("-", 1)
+                out.extend(range(int(lo), int(hi) + 1))
+            elif part.strip():
+                out.append(int(part))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected episode ids such as 0,3 or 0-9, got {text!r}") from None
     return out
 
 
 def _float_list(text: str) -> list[float]:
-    values = [float(x) for x in text.split(",") if x.strip()]
-    if not values or any(v <= 0 for v in values):
-        raise argparse.ArgumentTypeError(f"rates must be positive numbers, got {text!r}")
+    values = [rate(x) for x in text.split(",") if x.strip()]
+    if not values:
+        raise argparse.ArgumentTypeError(f"expected one or more rates in Hz > 0, got {text!r}")
     return values
 
 
 def _size(text: str) -> tuple[int, int]:
     width, _, height = text.lower().partition("x")
-    return int(width), int(height)
+    try:
+        size = int(width), int(height)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x480, got {text!r}") from None
+    if min(size) < 2:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT of at least 2x2, got {text!r}")
+    return size
+
+
+def _dry_run(task: str, methods: list[str], rates_in: list[float], rate_out: float) -> None:
+    """Every method planned once with the task robot's limits (a bad parameter is refused before any episode)."""
+    from uttg_collect.cli.common import dry_run_method
+    from uttg_collect.evaluation.success import TASKS
+    from uttg_collect.kinematics.errors import KinematicsError
+    from uttg_collect.kinematics.robot_config import load_robot
+
+    try:
+        robot = load_robot(TASKS[task][1])
+    except KinematicsError:
+        return  # the benchmark falls back to the env's ranges; it reports bad methods itself
+    for method in methods:
+        for rate_in in rates_in:
+            dry_run_method(method, robot.action_limits(), rate_in, rate_out, robot.actuator_groups, robot.home_action)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -53,7 +80,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--input", required=True, type=Path, help="recordings .npz (action, episode_index, ...)")
     parser.add_argument("--task", required=True, choices=TASK_NAMES, help="simulated task to score")
     parser.add_argument("--rate-in", type=_float_list, default=[10.0], help="input rate(s) in Hz, e.g. 10 or 10,5")
-    parser.add_argument("--rate-out", type=float, default=200.0, help="command (output) rate in Hz")
+    parser.add_argument("--rate-out", type=rate, default=200.0, help="command (output) rate in Hz, >= every --rate-in")
     parser.add_argument("--methods", default=DEFAULT_METHODS, help=f"comma-separated (default {DEFAULT_METHODS})")
     parser.add_argument("--episodes", type=_int_list, default=None, help="episode ids, e.g. 0,3 or 0-9 (default all)")
     parser.add_argument("--json", dest="json_out", default=None, help="write JSON results to PATH, or - for stdout")
@@ -73,15 +100,27 @@ def run(args: argparse.Namespace) -> int:
         report_dict,
     )
 
+    from uttg_collect.cli.common import fail
+    from uttg_collect.cli.record_args import check_npz
+    from uttg_collect.errors import ConfigError
+    from uttg_collect.evaluation.stream import check_rates
+    from uttg_collect.methods import UnknownMethodError, parse_method
+
+    prog = "uttg-evaluate success"
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    if not methods:
-        logger.error("--methods is empty")
-        return 2
     try:
+        if not methods:
+            raise ConfigError("--methods is empty; give a comma-separated list such as replay,zoh,uttg-smooth")
+        for rate_in in args.rate_in:
+            check_rates(rate_in, args.rate_out)
+        for m in methods:
+            if m != "replay":
+                parse_method(m)
+        check_npz("--input", args.input)
+        _dry_run(args.task, [m for m in methods if m != "replay"], args.rate_in, args.rate_out)
         recordings = load_recordings(args.input, args.episodes)
-    except (FileNotFoundError, ValueError) as err:
-        logger.error("%s", err)
-        return 2
+    except (ConfigError, UnknownMethodError, FileNotFoundError, ValueError, KeyError) as err:
+        return fail(prog, err)
     bench = SuccessBenchmark(
         task=args.task,
         recordings=recordings,
@@ -90,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
         video_dir=args.video,
         video_camera=args.video_camera,
         video_size=args.video_size,
-        progress=not args.no_progress,
+        progress=not args.no_progress and sys.stderr.isatty(),
     )
     reports: list[dict[str, Any]] = []
     try:
@@ -99,6 +138,8 @@ def run(args: argparse.Namespace) -> int:
             reports.append(report_dict(rate_in, args.rate_out, summaries))
             if args.json_out != "-":
                 print(format_table(rate_in, args.rate_out, summaries), end="\n\n")
+    except (UnknownMethodError, ConfigError) as err:  # a method parameter out of range (e.g. mu=7)
+        return fail(prog, err)
     finally:
         bench.close()
     if args.json_out is not None:

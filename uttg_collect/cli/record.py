@@ -8,6 +8,14 @@
 
 Flags follow LeRobot's draccus convention (``--dataset.repo_id local/x``, ``--source.teleop.type so101_leader``);
 ``--config FILE.yaml`` loads a preset, flags override it. See ``configs/record_*.yaml`` for every option.
+
+Episode start: input that arrives before an episode starts (between episodes, or while the scene resets) is
+discarded, with one log line giving the count; start the sender (e.g. ``scripts/send_pose_stream.py``) when
+the episode's log line appears, or keep it running. An episode that received no valid input is reported with a
+warning and not saved (``--dataset.save_empty true`` keeps it); 3 such episodes in a row end the session.
+
+Ctrl-C / SIGTERM: discards the episode in progress, finalizes the dataset and prints the summary (exit 130); a
+second Ctrl-C within 1 s counts as the same request, a later one aborts at once (saved episodes are kept).
 """
 
 from __future__ import annotations
@@ -20,25 +28,6 @@ from dataclasses import asdict
 from pathlib import Path
 
 logger = logging.getLogger("uttg_collect.record")
-
-
-def _split_config_arg(argv: list[str]) -> tuple[str | None, list[str]]:
-    """Take ``--config PATH`` / ``--config=PATH`` (or LeRobot's ``--config_path``) out of ``argv``."""
-    config_path, rest, i = None, [], 0
-    while i < len(argv):
-        arg = argv[i]
-        name, eq, value = arg.partition("=")
-        if name in ("--config", "--config_path"):
-            if eq:
-                config_path = value
-            elif i + 1 < len(argv):
-                config_path, i = argv[i + 1], i + 1
-            else:
-                raise SystemExit(f"{name} needs a file path")
-        else:
-            rest.append(arg)
-        i += 1
-    return config_path, rest
 
 
 def _load_plugins(argv: list[str]) -> list[str]:
@@ -66,48 +55,188 @@ def _register_teleoperators() -> None:
 
 
 def parse_config(argv: list[str]):
+    """The :class:`RecordConfig` of ``argv``; :class:`ConfigError` (one line) for anything unusable.
+
+    ``--help`` prints the option table and raises ``SystemExit(0)``.
+    """
+    import argparse
+    import contextlib
+    import io
+
+    from uttg_collect.cli import record_args
+    from uttg_collect.errors import ConfigError
+
+    if "-h" in argv or "--help" in argv:
+        record_args.preload_teleop_config()
+        sys.stdout.write(record_args.help_text(__doc__ or ""))
+        raise SystemExit(0)
+    flag, config_path, args = record_args.split_config_arg(argv)
+    config_text = record_args.read_config_file(flag, config_path) if config_path else ""
+    wants_leader = "leader" in " ".join(args) or "leader" in config_text
+    wants_plugins = wants_leader or any("discover_packages_path" in a for a in args)
+    if wants_leader:
+        _register_teleoperators()
+    else:
+        record_args.preload_teleop_config()
+    if wants_plugins:
+        args = _load_plugins(args)
+
     import draccus
 
     from uttg_collect.cli.record_config import RecordConfig
 
-    config_path, args = _split_config_arg(argv)
-    if config_path and not Path(config_path).is_file():
-        raise SystemExit(f"--config {config_path}: no such file")
-    mentions_leader = "leader" in " ".join(args) or (config_path and "leader" in Path(config_path).read_text())
-    if mentions_leader:
-        _register_teleoperators()
-    args = _load_plugins(args)
-    return draccus.parse(config_class=RecordConfig, config_path=config_path, args=args)
+    args = record_args.quote_string_values(args)
+    errors = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(errors):
+            return draccus.parse(config_class=RecordConfig, config_path=config_path, args=args, exit_on_error=False)
+    except SystemExit as err:  # argparse's own exit despite exit_on_error=False: keep its last line
+        lines = [line for line in errors.getvalue().splitlines() if line.strip()]
+        message = lines[-1].split("error: ", 1)[-1] if lines else f"invalid arguments (exit {err.code})"
+        raise ConfigError(record_args.draccus_message(Exception(message))) from None
+    except (draccus.utils.DraccusException, argparse.ArgumentError) as err:
+        raise ConfigError(record_args.draccus_message(err, args)) from None
+    except (ValueError, TypeError, AttributeError, KeyError) as err:  # a config's own check, or a YAML shape
+        where = f" in {flag} {config_path}" if config_path else ""
+        raise ConfigError(f"invalid configuration{where}: {' '.join(str(err).split())}") from None
 
 
 def record(cfg) -> int:
     """Run a recording session for a parsed :class:`RecordConfig`; returns the exit code."""
-    from uttg_collect.cli.record_config import RecordConfigError, resolve
-    from uttg_collect.dataset.errors import DatasetError, DatasetWriteError
+    from uttg_collect.cli.record_args import check_npz
+    from uttg_collect.cli.record_config import resolve
+    from uttg_collect.errors import ConfigError
+    from uttg_collect.kinematics.errors import KinematicsError
+    from uttg_collect.methods import UnknownMethodError
+    from uttg_collect.pipeline.controls import handle_signals
+    from uttg_collect.pipeline.episode_end import EpisodeEvents
+
+    events = EpisodeEvents()
+    run = _Run()
+    code = None
+    with handle_signals(events):
+        try:
+            try:
+                run.res = res = resolve(cfg)  # every flag checked before anything is built or written
+                if cfg.source.type == "replay" and getattr(cfg.source, "path", None):
+                    check_npz("--source.path", cfg.source.path)
+                if cfg.method:  # a custom spec: its parameters planned once (modes and presets are known good)
+                    _check_method(res.method, cfg.robot, getattr(cfg.source, "rate_hz", None) or 25.0,
+                                  cfg.output_rate)
+                logger.info("uttg-record: %d episode(s) of %s from the %s source into %s; setting up the simulation",
+                            cfg.dataset.num_episodes, res.env, cfg.source.type, res.root)
+                code = _record(cfg, res, events, run)
+            except (ConfigError, UnknownMethodError, KinematicsError) as err:
+                print(f"uttg-record: {' '.join(str(err).split())}", file=sys.stderr)
+                code = 2
+            except KeyboardInterrupt:
+                run.aborted = True
+            finally:
+                run.close()
+        except KeyboardInterrupt:  # once more while closing
+            run.aborted = True
+    if code is not None:
+        return code
+    if run.aborted:
+        logger.warning("aborted (a second Ctrl-C more than 1 s after the first); saved episodes are kept")
+    return run.report(cfg, events)
+
+
+class _Run:
+    """What a recording run has built so far: closed in any case, summarized in any case."""
+
+    def __init__(self) -> None:
+        self.res = self.rig = self.recorder = self.listener = self.session = None
+        self.closed_recorder = None
+        self.summary = None
+        self.aborted = False
+
+    def close(self) -> None:
+        listener, self.listener = self.listener, None
+        recorder, self.recorder = self.recorder, None
+        rig, self.rig = self.rig, None
+        if recorder is not None:
+            self.closed_recorder = recorder
+        for what, obj, method in (("key listener", listener, "stop"), ("dataset recorder", recorder, "close"),
+                                  ("simulation", rig, "close")):
+            if obj is None:
+                continue
+            try:
+                getattr(obj, method)()
+            except Exception as err:  # noqa: BLE001 - closing the rest matters more; the user is told
+                logger.warning("closing the %s failed: %s: %s", what, type(err).__name__, err)
+
+    def report(self, cfg, events) -> int:
+        """The end-of-run summary (also after an interrupt); returns the exit code."""
+        summary = self.summary if self.summary is not None else getattr(self.session, "summary", None)
+        res = self.res
+        interrupted = self.aborted or events.interrupted or (summary is not None and summary.stop_reason == "interrupted")
+        saved = list(summary.saved) if summary is not None else []
+        in_dataset = getattr(self.closed_recorder, "next_index", None)
+        stop = "aborted" if self.aborted else (summary.stop_reason if summary is not None else "interrupted")
+        if res is None or not res.root.exists():
+            print("\nNothing recorded" + (f" ({stop} before the dataset was created)" if stop else ""))
+            return 130 if interrupted else 0
+        print(f"\nDataset: {res.root.resolve()}")
+        line = f"  {len(saved)} episode(s) saved"
+        if in_dataset is not None:
+            line += f" ({in_dataset} in the dataset)"
+        if summary is not None:
+            line += f", {summary.successes} successful"
+            if summary.empty:
+                line += f", {summary.empty} received no input" + ("" if cfg.dataset.save_empty else " (not saved)")
+        if stop:
+            line += f"; stopped: {stop}"
+        print(line)
+        if in_dataset and _dataset_loads(res.repo_id, res.root):
+            print(f"  load it with LeRobotDataset({res.repo_id!r}, root={str(res.root.resolve())!r}, "
+                  "video_backend='pyav')")
+        elif not in_dataset:
+            print(f"  no episodes in it yet; `uttg-record --resume true --dataset.root {res.root}` adds some")
+        if interrupted:
+            return 130
+        if cfg.dataset.push_to_hub and saved:
+            _push(res.repo_id, res.root, cfg.dataset.private)
+        return 0
+
+
+def _dataset_loads(repo_id: str, root: Path) -> bool:
+    try:
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+        LeRobotDataset(repo_id, root=root, video_backend="pyav")
+    except Exception as err:  # noqa: BLE001 - any failure means: do not promise that it loads
+        logger.warning("the dataset at %s does not load with LeRobotDataset (%s: %s)", root, type(err).__name__, err)
+        return False
+    return True
+
+
+def _record(cfg, res, events, run: _Run) -> int | None:
+    """Build, record; an exit code for an error, None when the summary is to be printed."""
+    from uttg_collect.cli.record_config import RecordConfigError
+    from uttg_collect.dataset.errors import DatasetError, DatasetExistsError, DatasetIncompatibleError, DatasetWriteError
     from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
     from uttg_collect.envs.errors import EnvError
     from uttg_collect.kinematics.errors import KinematicsError
     from uttg_collect.methods import UnknownMethodError
-    from uttg_collect.pipeline.controls import handle_signals, start_keyboard
+    from uttg_collect.pipeline.controls import start_keyboard
     from uttg_collect.pipeline.display import make_display
-    from uttg_collect.pipeline.episode_end import EpisodeEvents
     from uttg_collect.pipeline.rig import Rig, RigConfig, RigError
     from uttg_collect.pipeline.session import RecordingSession, SessionSettings, make_clock
     from uttg_collect.pipeline.source_factory import build_source
     from uttg_collect.sources.base import SourceError
 
-    rig = recorder = listener = None
     try:
         source = build_source(cfg.source, cfg.robot)
-        res = resolve(cfg, source.live)
-        rig = Rig(RigConfig(robot=cfg.robot, env=res.env, method=res.method, output_rate=cfg.output_rate,
-                            fps=res.fps, cameras=tuple(res.cameras), width=res.width, height=res.height,
-                            geom_groups=tuple(cfg.sim.geom_groups) if cfg.sim.geom_groups else None,
-                            watchdog_s=cfg.watchdog_s, ik_posture_weight=cfg.ik_posture_weight), source)
-        events = EpisodeEvents()
+        run.rig = rig = Rig(RigConfig(robot=cfg.robot, env=res.env, method=res.method, output_rate=cfg.output_rate,
+                                      fps=res.fps, cameras=tuple(res.cameras), width=res.width, height=res.height,
+                                      geom_groups=tuple(cfg.sim.geom_groups) if cfg.sim.geom_groups else None,
+                                      watchdog_s=cfg.watchdog_s, ik_posture_weight=cfg.ik_posture_weight), source)
+        if source.live and res.clock != "wall":
+            raise RecordConfigError(f"--source.type {cfg.source.type} is live input: it needs --clock wall (or auto)")
         settings = SessionSettings(
             num_episodes=cfg.dataset.num_episodes, episode_time_s=res.episode_time_s, seed=cfg.sim.seed,
-            clock=res.clock, task=res.task, progress=cfg.progress,
+            clock=res.clock, task=res.task, progress=cfg.progress, save_empty=cfg.dataset.save_empty,
             labels={"mode": None if cfg.method else cfg.mode, "predict": None if cfg.method else cfg.predict,
                     "source": {"config": {"type": cfg.source.type, **_jsonable_config(cfg)["source"]}}},
         )
@@ -119,47 +248,51 @@ def record(cfg) -> int:
             width=res.width, task=res.task, video=cfg.dataset.video, vcodec=cfg.dataset.vcodec,
             vpreset=cfg.dataset.vpreset)
         names = tuple(rig.robot.action_names)
-        display = None
+    except (SourceError, RigError, UnknownMethodError, KinematicsError, EnvError, ValueError, OSError) as err:
+        print(f"uttg-record: {' '.join(str(err).split()) or type(err).__name__}", file=sys.stderr)
+        return 2
+    if events.interrupted:
+        return None  # interrupted while setting up: the summary says so
+    display = None
+    try:
         if res.clock == "wall":  # render and write in a child process: keeps the servo's ticks on time
             from uttg_collect.pipeline.recorder_process import RecorderProcess
 
-            recorder = RecorderProcess(res.env, res.cameras, rig.render_config, spec, resume=cfg.resume,
-                                       display_names=names if cfg.display_data else None, nq=rig.env.model.nq)
+            run.recorder = RecorderProcess(res.env, res.cameras, rig.render_config, spec, resume=cfg.resume,
+                                           display_names=names if cfg.display_data else None, nq=rig.env.model.nq)
         else:
-            recorder = DatasetRecorder(spec, resume=cfg.resume)
+            run.recorder = DatasetRecorder(spec, resume=cfg.resume)
             display = make_display(cfg.display_data, names)
+        recorder = run.recorder
         recorder.record_session({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "resume": cfg.resume,
                                  "first_episode": recorder.next_index, "config": _jsonable_config(cfg),
                                  **rig.describe()})
         logger.info("recording %d episode(s) of %s with %s (%s clock, %s in -> %g Hz out, %d fps) into %s",
                     cfg.dataset.num_episodes, res.env, source.name, res.clock, f"{source.nominal_rate:g} Hz",
                     cfg.output_rate, res.fps, res.root)
-        with handle_signals(events):
-            listener = start_keyboard(events)
-            session = RecordingSession(rig, settings, recorder, events, display, clock=clock)
-            summary = session.run()
-    except (RecordConfigError, SourceError, RigError, UnknownMethodError, KinematicsError, EnvError) as err:
-        logger.error("%s", err)
+        run.listener = start_keyboard(events)
+        run.session = RecordingSession(rig, settings, recorder, events, display, clock=clock)
+        run.summary = run.session.run()
+    except (DatasetExistsError, DatasetIncompatibleError) as err:
+        print(f"uttg-record: {' '.join(str(err).split())}", file=sys.stderr)
         return 2
     except DatasetError as err:
         logger.error("%s", err)
-        if isinstance(err, DatasetWriteError) and recorder is not None:
+        if isinstance(err, DatasetWriteError) and run.recorder is not None:
+            recorder, run.recorder = run.recorder, None
+            recorder.close()
             _try_repair(recorder.root)
         return 1
-    finally:
-        if listener is not None:
-            listener.stop()
-        if recorder is not None:
-            recorder.close()
-        if rig is not None:
-            rig.close()
-    print(f"\nDataset: {res.root.resolve()}")
-    print(f"  {len(summary.saved)} episode(s) saved ({recorder.next_index} in the dataset), "
-          f"{summary.successes} successful" + (f"; stopped: {summary.stop_reason}" if summary.stop_reason else ""))
-    print(f"  load it with LeRobotDataset({res.repo_id!r}, root={str(res.root.resolve())!r}, video_backend='pyav')")
-    if cfg.dataset.push_to_hub and summary.saved:
-        _push(res.repo_id, res.root, cfg.dataset.private)
-    return 130 if summary.stop_reason == "interrupted" else 0
+    return None
+
+
+def _check_method(method: str, robot_name: str, rate_in: float, rate_out: float) -> None:
+    """Build the follower once, so a method parameter out of range (``mu=7``) is refused before the sim starts."""
+    from uttg_collect.cli.common import dry_run_method
+    from uttg_collect.kinematics import load_robot
+
+    robot = load_robot(robot_name)
+    dry_run_method(method, robot.action_limits(), rate_in, rate_out, robot.actuator_groups, robot.home_action)
 
 
 def _try_repair(root: Path) -> None:
@@ -188,12 +321,27 @@ def _push(repo_id: str, root: Path, private: bool) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tqdm.contrib.logging import logging_redirect_tqdm
+    from uttg_collect.errors import ConfigError
 
     argv = sys.argv[1:] if argv is None else argv
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    cfg = parse_config(argv)
-    logging.getLogger("uttg_collect").setLevel(cfg.log_level.upper())
+    try:
+        cfg = parse_config(argv)
+    except ConfigError as err:
+        print(f"uttg-record: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("uttg-record: interrupted before recording started", file=sys.stderr)
+        return 130
+    level = str(cfg.log_level).upper()
+    if level not in ("DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"):
+        print(f"uttg-record: --log_level must be DEBUG, INFO, WARNING or ERROR, got {cfg.log_level!r}", file=sys.stderr)
+        return 2
+    logging.getLogger("uttg_collect").setLevel(level)
+    if not sys.stderr.isatty():
+        return record(cfg)
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
     with logging_redirect_tqdm():
         return record(cfg)
 

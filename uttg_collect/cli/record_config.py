@@ -1,16 +1,22 @@
 """``uttg-record``'s configuration: draccus dataclasses (LeRobot's convention), per-robot defaults, modes.
 
 Every field is a flag (``--dataset.num_episodes 5``) and a YAML key (``--config configs/record_aloha.yaml``);
-flags override the file. Fields left at ``None`` take the robot's default from :data:`ROBOT_DEFAULTS`.
+flags override the file. Fields left at ``None`` (``null``) take the robot's default from :data:`ROBOT_DEFAULTS`;
+0 is never "default": a rate, size or duration of 0 or less is refused (:class:`RecordConfigError`).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from uttg_collect.sources.configs import ScriptedSourceConfig, SourceConfig
+from uttg_collect.cli.record_args import preload_teleop_config
+from uttg_collect.errors import ConfigError
+
+preload_teleop_config()  # before sources.configs: its LeRobot import then skips torch (see record_args)
+from uttg_collect.sources.configs import ScriptedSourceConfig, SourceConfig  # noqa: E402
 
 ROBOT_DEFAULTS: dict[str, dict] = {
     "aloha": {"fps": 50, "cameras": ["top"], "width": 640, "height": 480, "episode_time_s": 20.0,
@@ -20,7 +26,11 @@ ROBOT_DEFAULTS: dict[str, dict] = {
 }
 
 
-class RecordConfigError(ValueError):
+#: source types that read live input (they need the wall clock)
+LIVE_SOURCES = ("pose_stream", "leader")
+
+
+class RecordConfigError(ConfigError):
     """A flag combination that cannot work; the message says which flag to change."""
 
 
@@ -32,26 +42,34 @@ class DatasetConfig:
     root: str | None = None
     #: task string stored with every frame; default: the env's task
     single_task: str | None = None
+    #: episodes to save (discarded and empty episodes are re-recorded)
     num_episodes: int = 3
     #: episode length cap [s] (the scripted and replay sources end earlier when done)
     episode_time_s: float | None = None
     #: frames per second of the dataset, independent of input and output rates (ALOHA 50, Franka 30)
     fps: int | None = None
+    #: store camera images as videos (false: no camera images)
     video: bool = True
     #: video codec: h264 (default here: ~2.5x less CPU per frame than libsvtav1, and smaller files for these
     #: renders at LeRobot's GOP of 2) or LeRobot's default libsvtav1
     vcodec: str = "h264"
     #: encoder speed preset; null = the codec's default (libsvtav1: LeRobot's 12)
     vpreset: str | None = "veryfast"
+    #: upload the dataset to the Hugging Face Hub when done
     push_to_hub: bool = False
+    #: with push_to_hub: make the Hub repository private
     private: bool = False
+    #: keep episodes that received no valid input (by default they are reported and not saved)
+    save_empty: bool = False
 
 
 @dataclass
 class SimConfig:
     #: cameras recorded as observation.images.<camera>; default ALOHA [top], Franka [front, wrist]
     cameras: list[str] | None = None
+    #: camera image width [px]; default ALOHA 640, Franka 320
     width: int | None = None
+    #: camera image height [px]; default ALOHA 480, Franka 240
     height: int | None = None
     #: episode i of the dataset uses scene seed seed + i
     seed: int = 0
@@ -61,6 +79,7 @@ class SimConfig:
 
 @dataclass
 class RecordConfig:
+    #: robot with a simulation: aloha | franka
     robot: str = "aloha"
     #: sim env; default ALOHA aloha_transfer_cube, Franka franka_pick_cube
     env: str | None = None
@@ -85,7 +104,9 @@ class RecordConfig:
     resume: bool = False
     #: stream frames to the rerun viewer (needs the viz extra: uv sync --extra viz)
     display_data: bool = False
+    #: progress bar per episode on a terminal (one log line per episode otherwise)
     progress: bool = True
+    #: DEBUG | INFO | WARNING | ERROR
     log_level: str = "INFO"
 
 
@@ -116,14 +137,60 @@ class Resolved:
     root: Path
 
 
-def resolve(cfg: RecordConfig, live_source: bool) -> Resolved:
+def _positive(value: float | None, flag: str, unit: str = "", nullable: bool = True) -> None:
+    """``None`` passes (the default applies) when ``nullable``; anything else must be a finite number > 0."""
+    if value is None and nullable:
+        return
+    if (value is None or isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+            or value <= 0):
+        either = " (or null for the default)" if nullable else ""
+        raise RecordConfigError(f"{flag} must be a number > 0{unit}{either}, got {value!r}")
+
+
+def check_numbers(cfg: RecordConfig) -> None:
+    """Refuse 0, negative and non-finite rates, sizes and durations; ``None`` means the default."""
+    ds, sim, src = cfg.dataset, cfg.sim, cfg.source
+    if isinstance(ds.num_episodes, bool) or ds.num_episodes < 1:
+        raise RecordConfigError(f"--dataset.num_episodes must be an integer >= 1, got {ds.num_episodes!r}")
+    _positive(ds.fps, "--dataset.fps", " [frames/s]")
+    _positive(ds.episode_time_s, "--dataset.episode_time_s", " [s]")
+    _positive(sim.width, "--sim.width", " [px]")
+    _positive(sim.height, "--sim.height", " [px]")
+    _positive(cfg.output_rate, "--output_rate", " [Hz]", nullable=False)
+    _positive(cfg.watchdog_s, "--watchdog_s", " [s]", nullable=False)
+    _positive(getattr(src, "rate_hz", None), "--source.rate_hz", " [Hz]")
+    for name in ("latency_ms", "delay_ms", "jitter_ms"):
+        value = getattr(src, name, None)
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise RecordConfigError(f"--source.{name} must be a number >= 0 [ms], got {value!r}")
+    port = getattr(src, "port", None)
+    if port is not None and not (isinstance(port, int) and 1 <= port <= 65535):
+        raise RecordConfigError(f"--source.port must be a UDP port 1..65535, got {port!r}")
+    if cfg.ik_posture_weight is not None and not (math.isfinite(cfg.ik_posture_weight) and cfg.ik_posture_weight >= 0):
+        raise RecordConfigError(f"--ik_posture_weight must be >= 0 (or null), got {cfg.ik_posture_weight!r}")
+
+
+def check_robot(cfg: RecordConfig) -> str:
+    """The env to simulate; refuses a robot without a simulation (naming the robots that have one)."""
     from uttg_collect.pipeline.rig import DEFAULT_ENVS
 
-    defaults = ROBOT_DEFAULTS.get(cfg.robot, ROBOT_DEFAULTS["aloha"])
     env = cfg.env or DEFAULT_ENVS.get(cfg.robot)
     if env is None:
-        known = sorted(DEFAULT_ENVS.values())
-        raise RecordConfigError(f"--robot {cfg.robot!r} has no default sim; pass --env (one of {known})")
+        robots = ", ".join(sorted(DEFAULT_ENVS))
+        if not Path(cfg.robot).expanduser().is_file():
+            raise RecordConfigError(f"--robot {cfg.robot!r} is not a known robot; robots with a simulation: {robots}")
+        known = ", ".join(sorted(DEFAULT_ENVS.values()))
+        raise RecordConfigError(f"--robot {cfg.robot!r} has no default simulation; pass --env (one of {known})")
+    return env
+
+
+def resolve(cfg: RecordConfig, live_source: bool | None = None) -> Resolved:
+    """Every default filled in; ``live_source`` defaults to what ``--source.type`` implies."""
+    if live_source is None:
+        live_source = cfg.source.type in LIVE_SOURCES
+    check_numbers(cfg)
+    env = check_robot(cfg)
+    defaults = ROBOT_DEFAULTS.get(cfg.robot, ROBOT_DEFAULTS["aloha"])
     method = cfg.method or method_for(cfg.mode, cfg.predict)
     clock = cfg.clock
     if clock == "auto":
@@ -133,22 +200,22 @@ def resolve(cfg: RecordConfig, live_source: bool) -> Resolved:
     if live_source and clock == "sim":
         raise RecordConfigError(f"--source.type {cfg.source.type} is live input: it needs --clock wall (or auto)")
     ds = cfg.dataset
-    if ds.num_episodes < 1:
-        raise RecordConfigError("--dataset.num_episodes must be >= 1")
     repo_id = ds.repo_id or f"local/uttg_{env}"
     if ds.root:
         root = Path(ds.root).expanduser()
+        if not cfg.resume and root.exists() and (not root.is_dir() or any(root.iterdir())):
+            raise RecordConfigError(f"--dataset.root {ds.root} already exists; pass --resume true to repair and "
+                                    "continue it, or choose another --dataset.root")
     elif cfg.resume:
         raise RecordConfigError("--resume true needs --dataset.root (the dataset to continue)")
     else:
         root = Path("outputs") / "datasets" / f"{repo_id.split('/')[-1]}_{time.strftime('%Y%m%d_%H%M%S')}"
-    fps = ds.fps or defaults["fps"]
-    time_s = ds.episode_time_s or defaults["episode_time_s"]
-    if fps <= 0 or time_s <= 0 or cfg.output_rate <= 0:
-        raise RecordConfigError("--dataset.fps, --dataset.episode_time_s and --output_rate must be > 0")
+    fps = ds.fps if ds.fps is not None else defaults["fps"]
+    time_s = ds.episode_time_s if ds.episode_time_s is not None else defaults["episode_time_s"]
     return Resolved(
         robot=cfg.robot, env=env, method=method, clock=clock, fps=int(fps),
         cameras=list(cfg.sim.cameras if cfg.sim.cameras is not None else defaults["cameras"]),
-        width=int(cfg.sim.width or defaults["width"]), height=int(cfg.sim.height or defaults["height"]),
+        width=int(cfg.sim.width if cfg.sim.width is not None else defaults["width"]),
+        height=int(cfg.sim.height if cfg.sim.height is not None else defaults["height"]),
         episode_time_s=float(time_s), task=ds.single_task or defaults["task"], repo_id=repo_id, root=root,
     )

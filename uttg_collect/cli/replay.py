@@ -30,15 +30,10 @@ def _size(text: str) -> tuple[int, int]:
     return width, height
 
 
-def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a rate > 0 Hz, got {text!r}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uttg-replay", description=__doc__.splitlines()[0],
+    from uttg_collect.cli.common import OneLineParser, rate as _positive
+
+    parser = OneLineParser(prog="uttg-replay", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
                                      epilog="\n".join(__doc__.splitlines()[2:]))
     parser.add_argument("--root", required=True, type=Path, help="dataset root written by uttg-record")
@@ -57,7 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--camera", help="camera for --video (default the first recorded camera)")
     parser.add_argument("--video-size", type=_size, help="WxH for --video (default the recorded image size)")
     parser.add_argument("--json", help="write the report as JSON to this file ('-' = stdout)")
-    parser.add_argument("--log-level", default="INFO")
+    parser.add_argument("--log-level", default="INFO", type=str.upper,
+                        choices=("DEBUG", "INFO", "WARNING", "ERROR"), help="log level (default INFO)")
     return parser
 
 
@@ -93,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.getLogger("uttg_collect").setLevel(args.log_level.upper())
     os.environ.setdefault("HF_HUB_OFFLINE", "1")  # a local root: never ask the Hub
 
+    from uttg_collect.cli.common import fail
     from uttg_collect.envs.errors import EnvError
     from uttg_collect.kinematics.errors import KinematicsError
     from uttg_collect.methods import UnknownMethodError
@@ -107,8 +104,9 @@ def main(argv: list[str] | None = None) -> int:
                             interpolate=not args.hold, video=args.video, camera=args.camera,
                             video_size=args.video_size)
     if args.source != "input" and (args.method or args.rate_in):
-        logger.error("--method and --rate-in apply to --source input only")
-        return 2
+        return fail("uttg-replay", "--method and --rate-in apply to --source input only")
+    if args.episode < 0:
+        return fail("uttg-replay", f"--episode must be >= 0, got {args.episode}")
     try:
         dataset = RecordedDataset(args.root)
         report = replay_episode(dataset, args.episode, options)
@@ -116,8 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         logger.error("%s", err)
         return 1
     except (ReplayError, UnknownMethodError, RigError, SourceError, EnvError, KinematicsError, ValueError) as err:
-        logger.error("%s", err)
-        return 2
+        return fail("uttg-replay", err)
     if args.json:
         text = dumps(report.to_dict())
         if args.json == "-":

@@ -7,12 +7,14 @@ is sampled at ``rate_out``. Deterministic: the same inputs give the same outputs
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from uttg_collect import metrics
+from uttg_collect.errors import ConfigError
 from uttg_collect.trajectory.follower import Follower, InvalidTargetError
 from uttg_collect.trajectory.limits import JointLimits
 
@@ -159,6 +161,19 @@ def summarize(scores: list[EpisodeScore], plan_seconds: list[np.ndarray], episod
     }
 
 
+def check_rates(rate_in: float, rate_out: float, delay_s: float = 0.0, jitter_s: float = 0.0) -> None:
+    """Refuse rates that are not finite and > 0, an output slower than the input, negative delay or jitter."""
+    for flag, value in (("--rate-in", rate_in), ("--rate-out", rate_out)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            raise ConfigError(f"{flag} must be a rate in Hz > 0, got {value!r}")
+    if rate_out < rate_in:
+        raise ConfigError(f"--rate-out {rate_out:g} Hz is below --rate-in {rate_in:g} Hz; the output (servo) rate "
+                          "must be at least the input rate")
+    for flag, value in (("--delay-ms", delay_s), ("--jitter-ms", jitter_s)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ConfigError(f"{flag} must be a number >= 0, got {value * 1000.0!r}")
+
+
 @dataclass
 class StreamBenchmark:
     """Results of every method on every episode, plus the raw outputs for ``--dump`` and ``--plot``."""
@@ -189,6 +204,7 @@ def benchmark(
 
     from uttg_collect.methods import make_follower
 
+    check_rates(rate_in, rate_out, delay_s, jitter_s)
     if inputs is None:
         inputs = {ep.index: resample(ep.times, ep.values, rate_in, delay_s, jitter_s, seed=ep.index) for ep in episodes}
     elif delay_s or jitter_s:

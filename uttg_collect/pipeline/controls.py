@@ -3,7 +3,9 @@
 Keys (only when stdin is a TTY, through LeRobot's terminal listener; otherwise the timers alone end
 episodes and nothing ever waits for input): ``n``/Right = save and next, ``r``/Left = discard and re-record,
 ``q``/Esc = save and stop. The first SIGINT/SIGTERM discards the episode in progress and lets the recorder
-finalize the dataset; a second SIGINT aborts at once (the saved episodes stay intact either way).
+finalize the dataset. Further signals within :data:`REPEAT_WINDOW_S` of the first are the same request (``uv run``
+in a non-TTY forwards the terminal's SIGINT, so the child sees two); a SIGINT after that aborts at once by raising
+``KeyboardInterrupt`` (the CLI still prints its summary; saved episodes stay intact either way).
 """
 
 from __future__ import annotations
@@ -11,12 +13,16 @@ from __future__ import annotations
 import logging
 import signal
 import sys
+import time
 from contextlib import contextmanager
 from collections.abc import Iterator
 
 from uttg_collect.pipeline.episode_end import EpisodeEvents
 
 logger = logging.getLogger(__name__)
+
+#: signals this soon after the first are the same request [s]
+REPEAT_WINDOW_S = 1.0
 
 KEYS = {"n": "next", "right": "next", "r": "rerecord", "left": "rerecord", "q": "stop", "esc": "stop"}
 
@@ -46,14 +52,17 @@ def start_keyboard(events: EpisodeEvents) -> object | None:
 @contextmanager
 def handle_signals(events: EpisodeEvents) -> Iterator[None]:
     """SIGINT/SIGTERM -> ``events.interrupted`` (see module docstring); handlers restored on exit."""
-    count = {"n": 0}
+    first: dict[str, float] = {}
 
     def handler(signum: int, frame: object) -> None:
-        count["n"] += 1
-        if count["n"] > 1 and signum == signal.SIGINT:
+        now = time.monotonic()
+        if "t" in first:
+            if now - first["t"] < REPEAT_WINDOW_S or signum != signal.SIGINT:
+                return  # the same request again (or a SIGTERM while finalizing): nothing new to do
             raise KeyboardInterrupt
-        logger.warning("%s: discarding the episode in progress and finalizing the dataset (Ctrl-C again to abort)",
-                       signal.Signals(signum).name)
+        first["t"] = now
+        logger.warning("%s: discarding the episode in progress and finalizing the dataset (Ctrl-C again, after "
+                       "a second, to abort)", signal.Signals(signum).name)
         events.request("interrupt")
 
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}

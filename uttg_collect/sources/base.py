@@ -15,6 +15,7 @@ hands them its clock (``SourceContext.now``) and maps foreign time stamps itself
 
 from __future__ import annotations
 
+import logging
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -22,6 +23,8 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+
+logger = logging.getLogger(__name__)
 
 
 class SourceError(RuntimeError):
@@ -163,6 +166,19 @@ class Source(ABC):
     def describe(self) -> dict:
         """JSON-able description stored in each episode's metadata."""
         return {"type": self.name, "kind": self.kind, "nominal_rate_hz": self.nominal_rate}
+
+    def discard_pending(self) -> int:
+        """Drop what arrived before the episode started (between episodes, during the scene reset).
+
+        Such samples are stale: the operator moved on and the robot was reset. The count is logged once and
+        kept in ``stats["dropped_before_start"]``. Sources with a background receiver call this from
+        ``start_episode``.
+        """
+        stale = len(self.poll(0.0))
+        if stale:
+            self.count("dropped_before_start", stale)
+            logger.info("%s: discarded %d sample(s) that arrived before the episode started", self.name, stale)
+        return stale
 
     def count(self, key: str, n: int = 1) -> None:
         self.stats[key] = self.stats.get(key, 0) + n

@@ -136,7 +136,7 @@ class LeaderSource(Source):
     def start_episode(self, episode: EpisodeContext) -> None:
         if isinstance(self.mapper, FkMapper):
             self.mapper.start(episode.scene.tcp_poses())
-        self.poll(0.0)  # drop readings taken between episodes
+        self.discard_pending()  # drop (and count) readings taken between episodes
 
     def poll(self, now: float) -> list[Sample]:
         return self._inbox.drain()
