@@ -11,7 +11,8 @@ from uttg_collect.envs.franka import HOME_ARM
 
 
 def _pin_model():
-    pinocchio = pytest.importorskip("pinocchio")
+    import pinocchio  # locked (example-robot-data / pin): a plain import, never a skip
+
     model = pinocchio.buildModelFromUrdf(str(panda_urdf_path()))  # kinematics only: meshes are not loaded
     return pinocchio, model, model.createData()
 

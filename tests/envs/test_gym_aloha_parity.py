@@ -28,8 +28,7 @@ class _Recorder:
 
 
 def _gym_aloha_physics():
-    pytest.importorskip("dm_control")
-    from dm_control import mujoco as dm_mujoco
+    from dm_control import mujoco as dm_mujoco  # locked (gym-aloha): a plain import, never a skip
     from dm_control.rl import control
     from gym_aloha.tasks import sim
 

@@ -231,7 +231,8 @@ def test_cli_json_to_stdout_with_two_rates(recording, capsys):
 
 
 def test_cli_video_writes_one_mp4_per_episode(recording, tmp_path):
-    av = pytest.importorskip("av")
+    import av  # locked (lerobot[dataset]): a plain import, never a skip
+
     code = evaluate_main(
         [
             "success",
