@@ -74,8 +74,7 @@ def test_frozen_planner_never_makes_the_servo_step(method: str, seed: int) -> No
     arm, grippers = list(ROBOT.arm_indices), list(ROBOT.gripper_indices)
     assert len(stalls) >= 5
     assert result.counters["command_underruns"] > 0  # the faults really starved the servo
-    # every underrun after the first plan was published is sent from it (the first ticks rest at home)
-    assert result.counters["command_underruns"] - result.counters["underrun_plan_ticks"] <= 5
+    assert result.counters["underrun_plan_ticks"] == result.counters["command_underruns"]  # none held
     assert np.all(np.isfinite(q))
     assert metrics.limit_violations(q[:, arm], dt, rig.limits.subset(arm)) == 0
     assert q[:, grippers].min() >= 0.0 and q[:, grippers].max() <= 1.0
@@ -99,5 +98,5 @@ def test_underruns_are_stored_with_the_episode() -> None:
         rig.close()
     servo = meta["servo"]
     assert servo["command_underruns"] >= 20  # 150 ms at 200 Hz, less what the lookahead covered
-    assert servo["command_underruns"] - servo["underrun_plan_ticks"] <= 5
+    assert servo["underrun_plan_ticks"] == servo["command_underruns"]
     assert meta["metrics"]["limit_violations"] == 0

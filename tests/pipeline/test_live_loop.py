@@ -9,6 +9,7 @@ import pytest
 
 import uttg_collect.envs  # noqa: F401
 from tests.pipeline.helpers import WaveSource
+from uttg_collect import metrics
 from uttg_collect.kinematics import load_robot
 from uttg_collect.pipeline.clocks import WallClock
 from uttg_collect.pipeline.episode import EpisodeSpec
@@ -32,23 +33,38 @@ def _run(source, time_limit: float, events: EpisodeEvents | None = None, **kwarg
 
 
 def test_servo_ticks_on_the_wall_clock_and_frames_are_all_kept() -> None:
-    result, sink = _run(WaveSource(HOME, duration_s=5.0), 1.0, fps=20, cameras=("top",), width=64, height=48)
-    t, _ = result.log.commands()
+    source = WaveSource(HOME, amplitude=0.3, duration_s=5.0)
+    result, sink = _run(source, 1.0, fps=20, cameras=("top",), width=64, height=48)
+    t, q = result.log.commands()
     assert result.clock == "wall" and result.reason == "time limit"
     assert len(t) == 200 and np.allclose(np.diff(t), 0.005)
+    # the commands: within the limits, and following the operator with the smooth preset's lag (~70 ms)
+    limits = load_robot("aloha").action_limits()
+    assert metrics.limit_violations(q, 0.005, limits) == 0 and result.counters["guard_acted"] == 0
+    wanted = np.array([source.target(max(ti - 0.07, 0.0))[0] for ti in t])
+    settled = t > 0.4  # after the start-up move
+    assert np.abs(q[settled, 0] - wanted[settled]).max() < 0.03
+    assert np.abs(q[:, 1:] - HOME[1:]).max() < 1e-3  # the other joints stay home
+    # an underrun is sent from the published plan (never held); on an idle machine there are (almost) none
+    assert result.counters["command_underruns"] == result.counters["underrun_plan_ticks"] < 20
     late = np.asarray(result.log.command_late)
     assert np.median(late) < 1e-3 and late.max() < 0.05  # loose: the CI machine is shared
     assert result.frames == 20 == len(sink.frames) and sink.frames[-1].images["top"].shape == (48, 64, 3)
     assert 0.95 < result.wall_s < 3.0
 
 
-def test_watchdog_rests_the_command_during_a_stall_and_input_resumes() -> None:
+def test_a_stall_comes_to_rest_within_the_limits_is_counted_once_and_input_resumes() -> None:
+    """No input: every plan ends at rest, so the command stops by itself (within the limits, well before the
+    watchdog's timeout); the watchdog counts and logs the stall."""
     source = WaveSource(HOME, amplitude=0.3, duration_s=5.0, gap=(0.4, 1.3))
     result, _ = _run(source, 1.8, watchdog_s=0.3)
     assert result.counters["watchdog_stalls"] == 1
     t, q = result.log.commands()
-    during = (t > 1.1) & (t < 1.3)
-    assert np.abs(np.diff(q[during], axis=0)).max() < 1e-6  # at rest while no input comes
+    limits = load_robot("aloha").action_limits()
+    assert metrics.limit_violations(q, 0.005, limits) == 0
+    during = (t > 0.65) & (t < 1.3)  # the last input was stamped 0.36 s: at rest 0.3 s later
+    assert np.abs(np.diff(q[during], axis=0)).max() < 1e-9
+    assert abs(q[during][0, 0] - source.target(0.36)[0]) < 0.05  # where the operator stopped
     after = t > 1.5
     assert np.abs(np.diff(q[after], axis=0)).max() > 1e-5  # moving again
 

@@ -27,24 +27,32 @@ class CommandOutput:
         self.num_joints = planning_limits.num_joints
         self.underruns = 0  # ticks the planner had not computed in time
         self.plan_ticks = 0  # of those, ticks sent from the published plan
+        self.startup_ticks = 0  # ticks before the planner's first command: the robot rests where it was reset
         self._plan = None
+        self._started = False
 
     def reset(self, q: np.ndarray) -> None:
         self.guard.reset(q)
-        self.underruns = self.plan_ticks = 0
+        self.underruns = self.plan_ticks = self.startup_ticks = 0
         self._plan = None
+        self._started = False
 
     def send(self, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None) -> np.ndarray:
         """The command to send for the desired state (``qd``/``qdd`` when known, as a plan gives them)."""
+        self._started = True
         return np.clip(self.guard.command(q, qd, qdd), self.lower, self.upper)
 
     def continue_plan(self, board, t: float) -> np.ndarray:
         """An underrun at ``t``: the newest plan in effect then, or (none readable) the last one used."""
-        self.underruns += 1
         plan = board.plan_at(t)
         if plan is not None:
             self._plan = plan
-        if self._plan is None:  # nothing published yet: stay where the last command was, at rest
+        if self._plan is None and not self._started:  # the planner has not begun: rest where reset
+            self.startup_ticks += 1
+            q = self.guard.state[0]
+            return np.clip(q, self.lower, self.upper)
+        self.underruns += 1
+        if self._plan is None:  # nothing readable: stay where the last command was, brought to rest
             q = self.guard.state[0]
             return self.send(q, np.zeros_like(q), np.zeros_like(q))
         self.plan_ticks += 1
@@ -56,4 +64,4 @@ class CommandOutput:
 
     def counters(self) -> dict[str, int]:
         return {"command_underruns": self.underruns, "underrun_plan_ticks": self.plan_ticks,
-                "guard_acted": self.guard_acted}
+                "guard_acted": self.guard_acted, "startup_ticks": self.startup_ticks}

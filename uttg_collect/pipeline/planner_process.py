@@ -80,6 +80,7 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
     follower, epoch, k, version = None, 0.0, 0, None
     counters = {"skipped_ticks": 0, "sample_errors": 0, "plan_errors": 0}
     parent = os.getppid()
+    make_follower(spec, limits, rate_in, rate_out, groups=groups)  # first use imports and builds: not in an episode
     outbox.put(("ready",))
 
     def restart_at_rest(err: BaseException) -> None:
@@ -104,10 +105,10 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
                 now_tick = int((time.perf_counter() - epoch) / dt)
                 horizon = now_tick + lookahead
                 while k <= horizon:
-                    passed = int((time.perf_counter() - epoch) / dt)
-                    if k <= passed:  # behind: the servo continued the published plan; never re-plan the past
-                        counters["skipped_ticks"] += passed + 1 - k
-                        k = passed + 1
+                    due = int((time.perf_counter() - epoch) / dt)  # the tick the servo is sending now
+                    if k < due:  # behind: the servo continued the published plan; never re-plan the past
+                        counters["skipped_ticks"] += due - k
+                        k = due
                     try:
                         q, qd, qdd = follower.state(k * dt)
                         if follower.plan_version != version:
@@ -207,6 +208,9 @@ class PlannerProcess:
         self._ring[:, 0] = -1
         self.board.clear()
         self._inbox.put(("start", np.asarray(q0, dtype=float), float(epoch)))
+        deadline = time.monotonic() + 1.0
+        while self._ring[:, 0].max() < 0 and time.monotonic() < deadline:  # until the first ticks are computed
+            time.sleep(0.0002)
 
     def push(self, row: int, stamp: float, target: np.ndarray) -> None:
         self._inbox.put(("push", row, float(stamp), np.asarray(target, dtype=float)))
