@@ -26,14 +26,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import replace
 
+from uttg_collect.errors import UttgError
 from uttg_collect.trajectory.baselines import LinearInterpolation, RuckigTracker, ZeroOrderHold
 from uttg_collect.trajectory.follower import Follower
-from uttg_collect.trajectory.grouped import GroupedFollower
 from uttg_collect.trajectory.generator import GeneratorConfig, Mode, OnlineGenerator
+from uttg_collect.trajectory.grouped import GroupedFollower
 from uttg_collect.trajectory.limits import JointLimits
 
 
-class UnknownMethodError(ValueError):
+class UnknownMethodError(UttgError, ValueError):
     """A method name or parameter that does not exist."""
 
 

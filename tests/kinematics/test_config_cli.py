@@ -84,7 +84,7 @@ def test_generated_panda_file_is_human_editable_yaml(tmp_path: Path) -> None:
 
 def test_generate_refuses_unknown_frame_and_existing_file(tmp_path: Path, caplog) -> None:
     out = tmp_path / "x.yaml"
-    assert main(["generate", "--urdf", str(CASES["ur5"][0]), "--ee", "nope", "--out", str(out)]) == 1
+    assert main(["generate", "--urdf", str(CASES["ur5"][0]), "--ee", "nope", "--out", str(out)]) == 2
     assert "nope" in caplog.text and not out.exists()
     assert main(["generate", "--urdf", str(CASES["ur5"][0]), "--out", str(out)]) == 0
     assert main(["generate", "--urdf", str(CASES["ur5"][0]), "--out", str(out)]) == 2  # no --force
@@ -97,5 +97,5 @@ def test_show_packaged_robot_by_name(capsys) -> None:
 
 
 def test_show_bad_robot_returns_error(caplog) -> None:
-    assert main(["show", "--robot", "does-not-exist"]) == 1
+    assert main(["show", "--robot", "does-not-exist"]) == 2
     assert "unknown robot" in caplog.text

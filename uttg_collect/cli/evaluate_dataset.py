@@ -38,17 +38,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")  # a local root: never ask the Hub
 
+    import math
+    import sys
+
+    from uttg_collect.cli.common import fail
     from uttg_collect.replay.dataset import RecordedDataset
     from uttg_collect.replay.dataset_report import evaluate_dataset
     from uttg_collect.replay.errors import ReplayError
     from uttg_collect.replay.filtered_copy import FilteredCopyError, write_filtered_copy
     from uttg_collect.replay.outliers import FlagRules
     from uttg_collect.replay.report_files import write_report
-
-    import math
-    import sys
-
-    from uttg_collect.cli.common import fail
 
     if not (math.isfinite(args.z_threshold) and args.z_threshold > 0):
         return fail("uttg-evaluate dataset", f"--z-threshold must be a number > 0, got {args.z_threshold}")

@@ -69,17 +69,15 @@ def _native_rate(episodes: list) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uttg_collect.cli.common import fail
+    from uttg_collect.cli.common import dry_run_method, fail
     from uttg_collect.cli.record_args import check_npz
     from uttg_collect.errors import ConfigError
+    from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream, solve_episodes
     from uttg_collect.evaluation.recording import RecordingError, load_joint_stream, select_episodes
     from uttg_collect.evaluation.stream import benchmark, check_rates
-    from uttg_collect.kinematics.robot_config import load_robot
-    from uttg_collect.cli.common import dry_run_method
-    from uttg_collect.methods import UnknownMethodError, parse_method
-
-    from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream, solve_episodes
     from uttg_collect.kinematics.errors import KinematicsError
+    from uttg_collect.kinematics.robot_config import load_robot
+    from uttg_collect.methods import UnknownMethodError, parse_method
 
     prog = "uttg-evaluate stream"
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]

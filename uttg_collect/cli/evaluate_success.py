@@ -93,17 +93,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
+    from uttg_collect.cli.common import fail
+    from uttg_collect.cli.record_args import check_npz
+    from uttg_collect.errors import ConfigError
+    from uttg_collect.evaluation.stream import check_rates
     from uttg_collect.evaluation.success import (
         SuccessBenchmark,
         format_table,
         load_recordings,
         report_dict,
     )
-
-    from uttg_collect.cli.common import fail
-    from uttg_collect.cli.record_args import check_npz
-    from uttg_collect.errors import ConfigError
-    from uttg_collect.evaluation.stream import check_rates
     from uttg_collect.methods import UnknownMethodError, parse_method
 
     prog = "uttg-evaluate success"

@@ -214,7 +214,12 @@ def _dataset_loads(repo_id: str, root: Path) -> bool:
 def _record(cfg, res, events, run: _Run) -> int | None:
     """Build, record; an exit code for an error, None when the summary is to be printed."""
     from uttg_collect.cli.record_config import RecordConfigError
-    from uttg_collect.dataset.errors import DatasetError, DatasetExistsError, DatasetIncompatibleError, DatasetWriteError
+    from uttg_collect.dataset.errors import (
+        DatasetError,
+        DatasetExistsError,
+        DatasetIncompatibleError,
+        DatasetWriteError,
+    )
     from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
     from uttg_collect.envs.errors import EnvError
     from uttg_collect.kinematics.errors import KinematicsError

@@ -31,7 +31,8 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from uttg_collect.cli.common import OneLineParser, rate as _positive
+    from uttg_collect.cli.common import OneLineParser
+    from uttg_collect.cli.common import rate as _positive
 
     parser = OneLineParser(prog="uttg-replay", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from uttg_collect.errors import UttgError
 
-class DatasetError(RuntimeError):
+
+class DatasetError(UttgError, RuntimeError):
     """Base class of dataset errors."""
 
 

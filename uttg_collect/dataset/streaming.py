@@ -15,8 +15,10 @@ import numpy as np
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 from lerobot.datasets.video_utils import StreamingVideoEncoder
 
+from uttg_collect.errors import UttgError
 
-class VideoEncodingError(RuntimeError):
+
+class VideoEncodingError(UttgError, RuntimeError):
     """The encoder thread of a camera died; the message carries its error."""
 
 

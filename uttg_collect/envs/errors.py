@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from uttg_collect.errors import UttgError
 
-class EnvError(Exception):
+
+class EnvError(UttgError):
     """Base class of every error raised by :mod:`uttg_collect.envs`."""
 
 

@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
 
-class RecordingError(ValueError):
+
+class RecordingError(UttgError, ValueError):
     """A recording file that cannot be used as an input stream."""
 
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
 from uttg_collect.trajectory.limits import JointLimits
 
 logger = logging.getLogger(__name__)
@@ -37,7 +38,7 @@ FALLBACK_ACCELERATION = 20.0
 FALLBACK_JERK = 1000.0
 
 
-class RecordingFormatError(ValueError):
+class RecordingFormatError(UttgError, ValueError):
     """A recordings file without the keys or shapes the benchmark needs."""
 
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from uttg_collect.errors import UttgError
 
-class KinematicsError(Exception):
+
+class KinematicsError(UttgError):
     """Base class of every error raised by ``uttg_collect.kinematics``."""
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uttg_collect.kinematics.errors import RobotConfigError
 from uttg_collect.kinematics.package_paths import resolve_uri, urdf_with_resolved_packages
 from uttg_collect.kinematics.robot_config_parse import parse_robot_file, robot_search_paths
 from uttg_collect.kinematics.robot_config_types import (
@@ -29,7 +30,6 @@ from uttg_collect.kinematics.robot_config_types import (
     JointSpec,
     LimitValue,
 )
-from uttg_collect.kinematics.errors import RobotConfigError
 from uttg_collect.kinematics.urdf_info import UrdfInfo, kinematic_urdf_text
 from uttg_collect.trajectory.limits import JointLimits
 

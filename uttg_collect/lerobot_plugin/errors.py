@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from uttg_collect.errors import UttgError
 
-class UttgPluginError(RuntimeError):
+
+class UttgPluginError(UttgError, RuntimeError):
     """Base class of the plugin's errors."""
 
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 import gc
 import sys
 import time
-from contextlib import contextmanager
 from collections.abc import Iterator
+from contextlib import contextmanager
 
 
 class SimClock:

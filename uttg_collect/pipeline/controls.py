@@ -14,8 +14,8 @@ import logging
 import signal
 import sys
 import time
-from contextlib import contextmanager
 from collections.abc import Iterator
+from contextlib import contextmanager
 
 from uttg_collect.pipeline.episode_end import EpisodeEvents
 

@@ -8,7 +8,6 @@ from uttg_collect.pipeline.episode import EpisodeResult
 from uttg_collect.pipeline.episode_metrics import command_metrics, ik_metrics, input_metrics, timing_metrics
 from uttg_collect.pipeline.rig import Rig
 
-
 #: what the servo counted: ticks the planner had not computed in time, how many of those were sent from the
 #: published plan, and ticks on which the output guard changed the command (all 0 in a healthy episode)
 SERVO_KEYS = ("command_underruns", "underrun_plan_ticks", "guard_acted")

@@ -25,6 +25,7 @@ from multiprocessing import shared_memory
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
 from uttg_collect.pipeline.plan_board import PlanBoard, board_size
 
 logger = logging.getLogger(__name__)
@@ -34,7 +35,7 @@ SLOTS = 1024
 NICE = 5
 
 
-class PlannerProcessError(RuntimeError):
+class PlannerProcessError(UttgError, RuntimeError):
     """The planner process died or did not answer; the message says what it reported."""
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
 from uttg_collect.provenance import software
 from uttg_collect.sources.base import Source, SourceContext
 from uttg_collect.trajectory.follower import Follower
@@ -23,7 +24,7 @@ logger = logging.getLogger(__name__)
 DEFAULT_ENVS = {"aloha": "aloha_transfer_cube", "franka": "franka_pick_cube"}
 
 
-class RigError(ValueError):
+class RigError(UttgError, ValueError):
     """The robot, env and source cannot work together (wrong action layout, unknown env)."""
 
 

@@ -23,7 +23,7 @@ from typing import Any
 from uttg_collect.pipeline.clocks import SimClock, WallClock
 from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec
 from uttg_collect.pipeline.episode_end import EpisodeEvents
-from uttg_collect.pipeline.episode_meta import episode_meta
+from uttg_collect.pipeline.episode_meta import episode_meta, servo_counters
 from uttg_collect.pipeline.frames import Frame, FrameSink
 from uttg_collect.pipeline.rig import Rig
 
@@ -196,6 +196,11 @@ class RecordingSession:
         summary.successes += int(result.success)
         logger.info("episode %d saved: %d frames, %s (reward %.0f), %s, %.1fx real time", index, result.frames,
                     status, result.max_reward, result.reason, result.realtime_factor)
+        servo = servo_counters(result)
+        if servo["command_underruns"] or servo["guard_acted"]:
+            logger.warning("episode %d: the planner fell behind on %d servo ticks (sent from its published plan) "
+                           "and the output guard held %d commands to the limits; see `uttg-evaluate dataset`",
+                           index, servo["command_underruns"], servo["guard_acted"])
         return index
 
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from uttg_collect.errors import UttgError
+
 #: the first uttg-record release writing ``meta/uttg/`` episode records (schema ``uttg_collect.episode/1``)
 RECORD_WRITER = "uttg-record (uttg-collect >= 0.1.0, episode schema uttg_collect.episode/1)"
 
 
-class ReplayError(RuntimeError):
+class ReplayError(UttgError, RuntimeError):
     """Base class of replay/evaluation errors."""
 
 

@@ -24,10 +24,12 @@ from typing import Protocol
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
+
 logger = logging.getLogger(__name__)
 
 
-class SourceError(RuntimeError):
+class SourceError(UttgError, RuntimeError):
     """Base class of input-source errors."""
 
 

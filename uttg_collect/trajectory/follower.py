@@ -19,13 +19,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.piecewise import GroupedPlan
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-class InvalidTargetError(ValueError):
+class InvalidTargetError(UttgError, ValueError):
     """A pushed target that cannot be used (NaN/inf, wrong length). The stream may continue."""
 
 

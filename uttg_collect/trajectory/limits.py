@@ -11,6 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
 
 POSITION_TOLERANCE = 1e-9  # rad: round-off allowance of the position-limit checks
 
@@ -32,7 +33,7 @@ class PlanningTerms:
     finite_jerk: bool
 
 
-class LimitsError(ValueError):
+class LimitsError(UttgError, ValueError):
     """Limits that cannot be used for planning (wrong shape, non-positive, lower > upper)."""
 
 

@@ -16,11 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
+
 DEGREE = 5
 WIDTH = DEGREE + 1
 
 
-class PlanPackingError(ValueError):
+class PlanPackingError(UttgError, ValueError):
     """A flat plan that does not fit its buffer or does not parse (a programming error, never input)."""
 
 

@@ -24,8 +24,10 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import lapack
 
+from uttg_collect.errors import UttgError
 
-class SplineError(ValueError):
+
+class SplineError(UttgError, ValueError):
     """A plan that cannot be solved (too few pieces, non-positive intervals, bad weights)."""
 
 
