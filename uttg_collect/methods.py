@@ -1,5 +1,7 @@
 """Build any up-conversion method from its name: ``zoh``, ``linear``, ``ruckig``, ``uttg-precise``,
-``uttg-rapid``, ``uttg-precise+kf``, ``uttg-rapid+kf`` and the tuned presets ``uttg-smooth`` / ``uttg-fast``.
+``uttg-rapid``, ``uttg-precise+kf``, ``uttg-rapid+kf``, the tuned presets ``uttg-smooth`` / ``uttg-fast``, and
+the anchors ``oneeuro`` (One Euro filter, then ``linear``; ``min_cutoff``, ``beta``, ``d_cutoff``) and
+``lerobot-linear`` (LeRobot's ``ActionInterpolator``, imported only when asked for).
 
 Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizon_ms=30``:
 
@@ -60,9 +62,11 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
     ),
 }
 
-BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf")
+BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf",
+                "oneeuro", "lerobot-linear")
 _GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods", "jump", "reach"}
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
+_ONE_EURO_KEYS = {"min_cutoff", "beta", "d_cutoff"}  # Hz, s/rad, Hz (One Euro filter, Casiez et al. 2012)
 
 
 #: ``--mode`` of ``uttg-record`` and the LeRobot teleoperator -> method spec (with the predictor)
@@ -127,7 +131,7 @@ def make_follower(
     input_period = 1.0 / rate_in
     allowed = (_GENERATOR_KEYS | _PREDICTOR_KEYS) if name.endswith("+kf") else _GENERATOR_KEYS
     if not name.startswith("uttg-"):
-        allowed = set()
+        allowed = _ONE_EURO_KEYS if name == "oneeuro" else set()
     unknown = set(params) - allowed
     if unknown:
         raise UnknownMethodError(
@@ -139,6 +143,18 @@ def make_follower(
         return LinearInterpolation(limits, input_period)
     if name == "ruckig":
         return RuckigTracker(limits)
+    if name == "oneeuro":
+        from uttg_collect.trajectory.one_euro import OneEuroInterpolation
+
+        values = {k: _number(params, k, spec) for k in params}
+        try:
+            return OneEuroInterpolation(limits, input_period, **values)
+        except ValueError as err:
+            raise UnknownMethodError(f"bad parameters in {spec!r}: {err}") from err
+    if name == "lerobot-linear":
+        from uttg_collect.lerobot_baseline import LeRobotLinear  # imports LeRobot and torch: only when asked
+
+        return LeRobotLinear(limits, rate_in, rate_out)
 
     mode = Mode.PRECISE if name.startswith("uttg-precise") else Mode.RAPID
     config = GeneratorConfig(mode=mode, input_period=input_period, output_period=1.0 / rate_out)
