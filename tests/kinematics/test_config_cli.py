@@ -82,10 +82,10 @@ def test_generated_panda_file_is_human_editable_yaml(tmp_path: Path) -> None:
     assert data["home"]["panda_joint4"] == pytest.approx(-1.5708, abs=1e-3)  # 0 is outside: mid-range
 
 
-def test_generate_refuses_unknown_frame_and_existing_file(tmp_path: Path, caplog) -> None:
+def test_generate_refuses_unknown_frame_and_existing_file(tmp_path: Path, capsys) -> None:
     out = tmp_path / "x.yaml"
     assert main(["generate", "--urdf", str(CASES["ur5"][0]), "--ee", "nope", "--out", str(out)]) == 2
-    assert "nope" in caplog.text and not out.exists()
+    assert "nope" in capsys.readouterr().err and not out.exists()
     assert main(["generate", "--urdf", str(CASES["ur5"][0]), "--out", str(out)]) == 0
     assert main(["generate", "--urdf", str(CASES["ur5"][0]), "--out", str(out)]) == 2  # no --force
 
@@ -96,6 +96,6 @@ def test_show_packaged_robot_by_name(capsys) -> None:
     assert "franka-fci: ddq_max" in out and "joint7" in out and "gripper(0-1)" in out
 
 
-def test_show_bad_robot_returns_error(caplog) -> None:
+def test_show_bad_robot_returns_error(capsys) -> None:
     assert main(["show", "--robot", "does-not-exist"]) == 2
-    assert "unknown robot" in caplog.text
+    assert "unknown robot" in capsys.readouterr().err

@@ -110,12 +110,11 @@ def test_drop_flagged_works_around_an_unreadable_data_file(dataset_copy: Path, t
     assert copy.num_episodes == 3 - len(report["flagged"])
 
 
-def test_not_a_dataset_says_what_is_missing(tmp_path: Path, caplog) -> None:
+def test_not_a_dataset_says_what_is_missing(tmp_path: Path, capsys) -> None:
     (tmp_path / "empty").mkdir()
-    with caplog.at_level(logging.ERROR):
-        assert main(["dataset", "--root", str(tmp_path / "empty"), "--out", str(tmp_path / "rep")]) == 2
-    assert "is not a LeRobot dataset" in caplog.text and "meta/info.json is missing" in caplog.text
-    assert "uttg-record" in caplog.text
+    assert main(["dataset", "--root", str(tmp_path / "empty"), "--out", str(tmp_path / "rep")]) == 2
+    err = capsys.readouterr().err
+    assert "is not a LeRobot dataset" in err and "meta/info.json is missing" in err and "uttg-record" in err
 
 
 def test_without_uttg_records_only_lerobot_columns_are_evaluated(dataset_copy: Path, tmp_path: Path) -> None:

@@ -51,21 +51,23 @@ def test_input_through_another_method_and_rate(recorded_dataset: Path, tmp_path:
     report = _replay(recorded_dataset, tmp_path, "--episode", str(JERKY), "--source", "input",
                      "--method", "uttg-smooth", "--rate-in", "10")
     assert report["rate_in"] == 10 and report["recorded"]["method"] == "zoh"
-    assert report["command_metrics"]["jerk_rms"] < report["recorded_metrics"]["jerk_rms"] / 10
+    # zoh's steps were recorded as the output guard sent them (within the limits), still 3x rougher
+    assert report["command_metrics"]["jerk_rms"] < report["recorded_metrics"]["jerk_rms"] / 2.5
     assert report["state_deviation"]["rms_arm"] > 1e-3  # a different trajectory, measured against the recording
 
 
-def test_input_mode_needs_the_raw_input(dataset_copy: Path, tmp_path: Path, caplog) -> None:
+def test_input_mode_needs_the_raw_input(dataset_copy: Path, tmp_path: Path, caplog, capsys) -> None:
     (dataset_copy / "meta" / "uttg" / "episodes" / "episode_000001.npz").unlink()
     with caplog.at_level(logging.ERROR):
         assert main(["--root", str(dataset_copy), "--episode", "1", "--source", "input"]) == 2
-    assert "no raw operator input" in caplog.text and "uttg-collect >= 0.1.0" in caplog.text
+    said = caplog.text + capsys.readouterr().err
+    assert "no raw operator input" in said and "uttg-collect >= 0.1.0" in said
     report = _replay(dataset_copy, tmp_path, "--episode", "1", "--source", "action")  # the scene is still known
     assert report["replayed"]["frames"] == 100
 
 
 @pytest.mark.parametrize("case", ["not_a_dataset", "no_record", "bad_episode", "corrupt_parquet"])
-def test_bad_input_messages(case: str, dataset_copy: Path, tmp_path: Path, caplog) -> None:
+def test_bad_input_messages(case: str, dataset_copy: Path, tmp_path: Path, caplog, capsys) -> None:
     root, episode, code, expected = dataset_copy, "0", 2, ""
     if case == "not_a_dataset":
         root = tmp_path / "nothing"
@@ -81,4 +83,4 @@ def test_bad_input_messages(case: str, dataset_copy: Path, tmp_path: Path, caplo
         code, expected = 1, "episode 0: data/chunk-000/file-000.parquet: unreadable parquet"
     with caplog.at_level(logging.ERROR):
         assert main(["--root", str(root), "--episode", episode]) == code
-    assert expected in caplog.text
+    assert expected in caplog.text + capsys.readouterr().err
