@@ -233,66 +233,108 @@ def test_hostile_datagram_soak_over_udp() -> None:
     assert time.perf_counter() - t0 < 30.0
 
 
+def _flood_process(address: tuple[str, int], seed: int, max_datagram: int, n: int, valid_period: float,
+                   received, sent, results) -> None:
+    """The sender of the live soak, in its own process as a headset's would be: the recording's GIL-heavy
+    moments (episode reset, garbage-collector freeze) must not delay datagrams it has already stamped."""
+    sender = HostileSender(address, seed, max_datagram)
+    try:
+        next_valid = time.perf_counter()
+        for _ in range(n):
+            if sender.sent - received.value > 8:  # flow control, as in _flow_control (received is mirrored)
+                if not _wait_until(lambda: received.value >= sender.sent - 4, 30.0):
+                    raise AssertionError(f"the receiver is stuck at {received.value} of {sender.sent} datagrams")
+            valid = time.perf_counter() >= next_valid
+            if valid:
+                next_valid = max(next_valid + valid_period, time.perf_counter() - valid_period)
+            sender.send(want_valid=valid)
+            sent.value = sender.sent
+        results.put((dict(sender.expected), sender.valid_seqs, None))
+    except BaseException as err:  # noqa: BLE001 - reported by the test
+        results.put(({}, [], repr(err)))
+    finally:
+        sender.close()
+
+
 @pytest.mark.slow
 def test_hostile_datagram_soak_100k_against_a_live_recording() -> None:
     """10**5 datagrams while the live pipeline records: the robot follows the valid ones, within the limits."""
+    import multiprocessing
+
     from uttg_collect import metrics
     from uttg_collect.pipeline.clocks import WallClock
     from uttg_collect.pipeline.episode import EpisodeSpec
     from uttg_collect.pipeline.episode_end import EpisodeEvents
     from uttg_collect.pipeline.live_loop import run_episode_live
     from uttg_collect.pipeline.rig import Rig, RigConfig
+    from uttg_collect.trajectory.limits import JointLimits
 
     n, valid_period = 100_000, 0.02
     source = PoseStreamSource(port=0, rate_hz=1 / valid_period, robot="aloha")
     clock = WallClock()
     rig = Rig(RigConfig(robot="aloha", cameras=()), source)
     rig.open_source(clock.now)
-    sender = HostileSender(source.address, seed=1, max_datagram=source.max_datagram)
     events = EpisodeEvents()
-    failures: list[BaseException] = []
+    ctx = multiprocessing.get_context("spawn")
+    received, sent, results = ctx.Value("q", 0), ctx.Value("q", 0), ctx.Queue()
+    done = threading.Event()
+    outcome: dict = {}
 
-    def flood() -> None:
+    def supervise() -> None:
+        """Mirror the receiver's count for the sender's flow control; end the episode when all arrived."""
+        flood = ctx.Process(target=_flood_process, args=(source.address, 1, source.max_datagram, n, valid_period,
+                                                         received, sent, results), daemon=True)
+        flood.start()
         try:
-            next_valid = time.perf_counter()
-            for k in range(n):
-                valid = time.perf_counter() >= next_valid
-                if valid:
-                    next_valid += valid_period
-                sender.send(want_valid=valid)
-                _flow_control(source, sender)
-            _wait_until(lambda: source.stats["received"] >= sender.sent, 10.0)
+            while flood.is_alive() or source.stats["received"] < sent.value:
+                received.value = source.stats["received"]
+                time.sleep(0.0005)
+                if not flood.is_alive() and time.monotonic() > outcome.setdefault("drain_until",
+                                                                                  time.monotonic() + 10):
+                    break
+            received.value = source.stats["received"]
+            outcome["ledger"] = results.get(timeout=30)
             time.sleep(0.3)  # the last valid samples reach the planner
-        except BaseException as err:  # noqa: BLE001 - reported by the test below
-            failures.append(err)
         finally:
+            flood.join(timeout=30)
+            done.set()
             events.request("next")
 
     rig.planner_process()  # started before the flood: its start-up takes a second
-    flooder = threading.Thread(target=flood, daemon=True)
+    supervisor = threading.Thread(target=supervise, daemon=True)
     t0 = time.perf_counter()
-    flooder.start()
+    supervisor.start()
     try:
-        result = run_episode_live(rig, EpisodeSpec(0, 0, 600.0), None, events, clock=clock)
+        result = run_episode_live(rig, EpisodeSpec(0, 0, 900.0), None, events, clock=clock)
     finally:
-        flooder.join(timeout=60)
-        sender.close()
+        done.wait(timeout=120)
         rig.close()
     wall = time.perf_counter() - t0
-    assert not failures, failures
+    expected, valid_seqs, error = outcome["ledger"]
+    assert error is None, error
     assert result.reason != "time limit" and not result.discard, result.reason
-    _check_ledger(source, sender)
+    ledger = HostileSender.__new__(HostileSender)  # the child's ledger, for _check_ledger
+    ledger.sent, ledger.expected = sum(expected.values()), collections.Counter(expected)
+    _check_ledger(source, ledger)
+    assert ledger.sent == n
     arrays = result.log.arrays()
     seqs = arrays["input_seq"]
-    first = sender.valid_seqs.index(int(seqs[0]))  # valid samples before the episode started were drained
-    assert seqs.tolist() == sender.valid_seqs[first:]  # the pipeline saw every valid one, in order
-    assert len(seqs) > 0.8 * len(sender.valid_seqs)
+    first = valid_seqs.index(int(seqs[0]))  # valid samples before the episode started were drained
+    assert seqs.tolist() == valid_seqs[first:]  # the pipeline saw every valid one, in order
+    assert len(seqs) > 0.8 * len(valid_seqs)
     assert np.isin(arrays["target_status"], (0, 1)).mean() > 0.95  # and they drove the robot
     t, q = result.log.commands()
     dt = 1.0 / rig.config.output_rate
     arm, grippers = list(ROBOT.arm_indices), list(ROBOT.gripper_indices)
     assert np.all(np.isfinite(q))
-    assert metrics.limit_violations(q[:, arm], dt, rig.limits.subset(arm)) == 0
+    limits = rig.limits.subset(arm)
+    no_jerk = JointLimits(limits.lower, limits.upper, limits.velocity, limits.acceleration,
+                          np.full_like(limits.jerk, np.inf), limits.names)
+    assert metrics.limit_violations(q[:, arm], dt, no_jerk) == 0  # position, velocity, acceleration
+    # jerk: plans run at the limit, and the log stores float32 commands, whose rounding (~1e-7 rad) divided
+    # by dt**3 is ~1 % of the jerk limit: checked with that tolerance
+    jerk = np.abs(np.diff(q[:, arm], n=3, axis=0)) / dt**3
+    assert (jerk <= 1.01 * limits.jerk + 1e-6).all()
     assert q[:, grippers].min() >= 0.0 and q[:, grippers].max() <= 1.0
     assert np.ptp(q[:, 7]) > 0.02  # the right waist followed the sideways motion
     assert q[-1, 13] == pytest.approx(0.8, abs=0.05)  # gripper from the valid datagrams

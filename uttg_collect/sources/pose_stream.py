@@ -44,7 +44,10 @@ from __future__ import annotations
 import ipaddress
 import logging
 import socket
+import struct
+import sys
 import threading
+import time
 from collections import deque
 from dataclasses import dataclass
 
@@ -82,6 +85,10 @@ OFFSET_DRIFT = 1e-4
 WORKSPACE_MARGIN_M = 0.25
 #: samples kept for the pipeline between polls; older ones are dropped (``inbox_overflow``) under a flood
 INBOX_SIZE = 4096
+#: Linux ``SO_TIMESTAMPNS`` (not exported by the socket module): the kernel stamps each datagram's arrival
+SO_TIMESTAMPNS = 35
+#: kernel stamps older than this [s] are not trusted (the wall clock jumped) and the processing time is used
+MAX_KERNEL_AGE_S = 10.0
 #: drop counters the source always reports (0 when nothing was dropped)
 DROP_KINDS = ("unauthenticated", "oversize", *[k for k in DECODE_KINDS if k != "oversize"], "replayed",
               "out_of_order")
@@ -215,6 +222,13 @@ class PoseStreamSource(Source):
             raise SourceStartError(f"pose_stream: cannot bind UDP {self.host}:{self.port} ({err}); is another "
                                    "receiver running, or choose --source.port") from err
         sock.settimeout(0.1)
+        self._kernel_stamps = False
+        if sys.platform.startswith("linux"):  # arrival = when the datagram came, not when this thread got the GIL
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+                self._kernel_stamps = True
+            except OSError:
+                pass
         self._sock = sock
         self._running = True
         self._thread = threading.Thread(target=self._receive_loop, name="uttg-pose-stream", daemon=True)
@@ -247,9 +261,10 @@ class PoseStreamSource(Source):
 
     def _receive_loop(self) -> None:
         assert self._sock is not None
+        ancillary = socket.CMSG_SPACE(16) if self._kernel_stamps else 0
         while self._running:
             try:
-                data = self._sock.recv(self.max_datagram + 1)
+                data, cmsgs, _, _ = self._sock.recvmsg(self.max_datagram + 1, ancillary)
             except TimeoutError:
                 continue
             except OSError as err:
@@ -258,10 +273,22 @@ class PoseStreamSource(Source):
                     logger.error(self._failure)
                 return
             try:
-                self.handle(data, self.context.now())
+                self.handle(data, self._arrival(cmsgs))
             except Exception:  # noqa: BLE001 - a sender must never be able to kill the receiver
                 self.count("errors")
                 logger.warning("pose_stream: datagram handling failed (counted in 'errors')", exc_info=True)
+
+    def _arrival(self, cmsgs: list) -> float:
+        """Pipeline time of the datagram's arrival in the kernel: a receiver thread starved of the GIL for a while
+        (an episode reset) must not see the queued datagrams as late, nor the wait as a silent sender."""
+        now = self.context.now()
+        for level, kind, payload in cmsgs:
+            if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
+                sec, nsec = struct.unpack("qq", payload[:16])
+                age = time.time() - (sec + nsec * 1e-9)
+                if 0.0 <= age <= MAX_KERNEL_AGE_S:
+                    return now - age
+        return now
 
     def _drop(self, kind: str, detail: object = None) -> None:
         key = f"dropped_{kind}"
