@@ -267,7 +267,6 @@ def test_hostile_datagram_soak_100k_against_a_live_recording() -> None:
     from uttg_collect.pipeline.episode_end import EpisodeEvents
     from uttg_collect.pipeline.live_loop import run_episode_live
     from uttg_collect.pipeline.rig import Rig, RigConfig
-    from uttg_collect.trajectory.limits import JointLimits
 
     n, valid_period = 100_000, 0.02
     source = PoseStreamSource(port=0, rate_hz=1 / valid_period, robot="aloha")
@@ -327,14 +326,7 @@ def test_hostile_datagram_soak_100k_against_a_live_recording() -> None:
     dt = 1.0 / rig.config.output_rate
     arm, grippers = list(ROBOT.arm_indices), list(ROBOT.gripper_indices)
     assert np.all(np.isfinite(q))
-    limits = rig.limits.subset(arm)
-    no_jerk = JointLimits(limits.lower, limits.upper, limits.velocity, limits.acceleration,
-                          np.full_like(limits.jerk, np.inf), limits.names)
-    assert metrics.limit_violations(q[:, arm], dt, no_jerk) == 0  # position, velocity, acceleration
-    # jerk: plans run at the limit, and the log stores float32 commands, whose rounding (~1e-7 rad) divided
-    # by dt**3 is ~1 % of the jerk limit: checked with that tolerance
-    jerk = np.abs(np.diff(q[:, arm], n=3, axis=0)) / dt**3
-    assert (jerk <= 1.01 * limits.jerk + 1e-6).all()
+    assert metrics.limit_violations(q[:, arm], dt, rig.limits.subset(arm)) == 0  # position, v, a and jerk
     assert q[:, grippers].min() >= 0.0 and q[:, grippers].max() <= 1.0
     assert np.ptp(q[:, 7]) > 0.02  # the right waist followed the sideways motion
     assert q[-1, 13] == pytest.approx(0.8, abs=0.05)  # gripper from the valid datagrams

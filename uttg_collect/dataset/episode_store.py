@@ -33,8 +33,8 @@ packages} (see :mod:`uttg_collect.provenance`),
 - ``target_q`` (N, A) the joint target each sample became (after IK/mapping; NaN = rejected);
   ``target_status`` (N,) int8: -1 not pushed, 0 accepted, 1 clipped, 2 duplicate, 3 out of order, 4 too far in
   the future, 5 invalid; ``ik_pos_err_mm``, ``ik_rot_err_deg`` (N,)
-- ``command_t`` (M,), ``command_q`` (M, A) float32: the follower's output at every output tick (before the
-  sim clips the grippers into 0..1); ``command_late_s`` (M,) wall clock only: send time minus tick time
+- ``command_t`` (M,), ``command_q`` (M, A) float64 (float32 before 2026-12-17): the command sent at every
+  output tick (after the output guard, grippers inside 0..1); ``command_late_s`` (M,) wall clock only: send time minus tick time
 - ``frame_t`` (F,) time of each dataset frame (frame n of the episode is at ``frame_t[n]``)
 
 Every file is written to a temporary name and renamed, so a record is either complete or absent.

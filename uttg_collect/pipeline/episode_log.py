@@ -62,7 +62,7 @@ class EpisodeLog:
 
     def add_command(self, t: float, q: np.ndarray, late: float | None = None) -> None:
         self.command_t.append(t)
-        self.command_q.append(np.asarray(q, dtype=np.float32))
+        self.command_q.append(np.array(q, dtype=np.float64))
         if late is not None:
             self.command_late.append(late)
 
@@ -122,7 +122,7 @@ class EpisodeLog:
             out["input_gripper"] = grip
         t, q = self.commands()
         out["command_t"] = t
-        out["command_q"] = q.astype(np.float32)
+        out["command_q"] = q  # float64: exactly what was sent, so its limits can be checked exactly
         if self.command_late:
             out["command_late_s"] = np.asarray(self.command_late, dtype=np.float32)
         out["frame_t"] = np.asarray(self.frame_t, dtype=float)

@@ -53,7 +53,9 @@ def build_source(config: SourceConfig, robot_name: str) -> Source:
         from uttg_collect.sources.pose_stream import PoseStreamSource
 
         return PoseStreamSource(config.host, config.port, config.rate_hz, read_secret(config), config.max_datagram,
-                                _transform(config.base_from_sender_xyz, config.base_from_sender_rpy))
+                                _transform(config.base_from_sender_xyz, config.base_from_sender_rpy),
+                                workspace_radius_m=config.workspace_radius_m,
+                                workspace_margin_m=config.workspace_margin_m, robot=robot_name)
     if isinstance(config, LeaderSourceConfig):
         return _leader(config, robot_name)
     raise SourceConfigError(f"unknown source config {type(config).__name__}")

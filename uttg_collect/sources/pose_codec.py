@@ -49,6 +49,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uttg_collect.errors import UttgError
+
 SCHEMA_VERSION = 1
 MAC_HEX_LEN = 64
 ORTHONORMAL_TOL = 1e-3
@@ -69,7 +71,7 @@ DECODE_KINDS = ("malformed", "oversize", "non_finite", "out_of_workspace", "bad_
                 "implausible_seq", "implausible_time")
 
 
-class DatagramError(ValueError):
+class DatagramError(UttgError, ValueError):
     """A datagram that is not a valid pose sample; ``kind`` is the drop counter it goes to."""
 
     def __init__(self, kind: str, message: str) -> None:
