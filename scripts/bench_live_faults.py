@@ -78,7 +78,7 @@ def freeze_randomly(pid: int, seed: int, stop: threading.Event, pauses: list[flo
         pauses.append(pause)
 
 
-def run(method: str, seconds: float, seed: int) -> dict:
+def run(method: str, seconds: float, seed: int, faults: bool = True) -> dict:
     clock = WallClock()
     rig = Rig(RigConfig(robot="aloha", method=method, cameras=(), watchdog_s=1.0), FastOperator())
     rig.open_source(clock.now)
@@ -86,12 +86,14 @@ def run(method: str, seconds: float, seed: int) -> dict:
     try:
         freezer = threading.Thread(target=freeze_randomly, args=(rig.planner_process().pid, seed, stop, pauses),
                                    daemon=True)
-        freezer.start()
+        if faults:
+            freezer.start()
         try:
             result = run_episode_live(rig, EpisodeSpec(0, seed, seconds), None, clock=clock)
         finally:
             stop.set()
-            freezer.join()
+            if faults:
+                freezer.join()
     finally:
         rig.close()
     _, q = result.log.commands()
@@ -112,12 +114,13 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--methods", nargs="+", default=["uttg-smooth", "uttg-fast", "uttg-precise"])
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-faults", action="store_true", help="the same episode without freezing (control)")
     args = parser.parse_args()
     print(f"{platform.node()} {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}, {time.strftime('%Y-%m-%d')}")
     print(f"{'method':14s} {'stalls':>6s} {'frozen':>7s} {'ticks':>6s} {'underrun':>8s} {'from plan':>9s} "
           f"{'guard':>5s} {'viol':>5s} {'v/vmax':>7s} {'a/amax':>7s} gripper")
     for i, method in enumerate(args.methods):
-        r = run(method, args.seconds, args.seed + i)
+        r = run(method, args.seconds, args.seed + i, faults=not args.no_faults)
         print(f"{r['method']:14s} {r['stalls']:6d} {r['frozen_s']:6.1f}s {r['ticks']:6d} {r['command_underruns']:8d} "
               f"{r['underrun_plan_ticks']:9d} {r['guard_acted']:5d} {r['violations']:5d} {r['v_max_ratio']:7.3f} "
               f"{r['a_max_ratio']:7.3f} [{r['gripper_range'][0]:.3f}, {r['gripper_range'][1]:.3f}]")

@@ -25,38 +25,39 @@ class CommandOutput:
         self.guard = OutputGuard(planning_limits, dt)
         self.lower, self.upper = robot_limits.lower, robot_limits.upper
         self.num_joints = planning_limits.num_joints
+        self.reset(np.zeros(self.num_joints))
+
+    def reset(self, q: np.ndarray) -> None:
+        self.guard.reset(q)
         self.underruns = 0  # ticks the planner had not computed in time
         self.plan_ticks = 0  # of those, ticks sent from the published plan
         self.startup_ticks = 0  # ticks before the planner's first command: the robot rests where it was reset
         self._plan = None
-        self._started = False
-
-    def reset(self, q: np.ndarray) -> None:
-        self.guard.reset(q)
-        self.underruns = self.plan_ticks = self.startup_ticks = 0
-        self._plan = None
-        self._started = False
+        self._started = self._in_underrun = False
 
     def send(self, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None) -> np.ndarray:
         """The command to send for the desired state (``qd``/``qdd`` when known, as a plan gives them)."""
-        self._started = True
-        return np.clip(self.guard.command(q, qd, qdd), self.lower, self.upper)
+        self._started, self._in_underrun = True, False
+        return self._emit(q, qd, qdd)
 
     def continue_plan(self, board, t: float) -> np.ndarray:
-        """An underrun at ``t``: the newest plan in effect then, or (none readable) the last one used."""
-        plan = board.plan_at(t)
+        """An underrun at ``t``: continue the published plan (see :mod:`plan_board` for which one)."""
+        plan = board.plan_at(t, first_underrun_tick=not self._in_underrun)
         if plan is not None:
             self._plan = plan
         if self._plan is None and not self._started:  # the planner has not begun: rest where reset
             self.startup_ticks += 1
-            q = self.guard.state[0]
-            return np.clip(q, self.lower, self.upper)
+            return np.clip(self.guard.state[0], self.lower, self.upper)
         self.underruns += 1
+        self._in_underrun = True
         if self._plan is None:  # nothing readable: stay where the last command was, brought to rest
             q = self.guard.state[0]
-            return self.send(q, np.zeros_like(q), np.zeros_like(q))
+            return self._emit(q, np.zeros_like(q), np.zeros_like(q))
         self.plan_ticks += 1
-        return self.send(*evaluate_state(self._plan, t, self.num_joints))
+        return self._emit(*evaluate_state(self._plan, t, self.num_joints))
+
+    def _emit(self, q: np.ndarray, qd: np.ndarray | None, qdd: np.ndarray | None) -> np.ndarray:
+        return np.clip(self.guard.command(q, qd, qdd), self.lower, self.upper)
 
     @property
     def guard_acted(self) -> int:

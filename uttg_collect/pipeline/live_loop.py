@@ -152,6 +152,7 @@ def run_episode_live(
             late = clock.sleep_until(t)
             planned = planner.command(k)
             q = output.send(*planned) if planned is not None else output.continue_plan(planner.board, t)
+            planner.board.mark_sent(k)
             env.set_command(q)
             applied = env.command
             log.add_command(t, q, late)

@@ -79,7 +79,7 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
     board = PlanBoard(board_shm.buf)
     dt = 1.0 / rate_out
     follower, epoch, k, version = None, 0.0, 0, None
-    counters = {"skipped_ticks": 0, "sample_errors": 0, "plan_errors": 0}
+    counters = {"skipped_ticks": 0, "late_plans": 0, "sample_errors": 0, "plan_errors": 0}
     parent = os.getppid()
     make_follower(spec, limits, rate_in, rate_out, groups=groups)  # first use imports and builds: not in an episode
     outbox.put(("ready",))
@@ -107,16 +107,30 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
                 horizon = now_tick + lookahead
                 while k <= horizon:
                     due = int((time.perf_counter() - epoch) / dt)  # the tick the servo is sending now
-                    if k < due:  # behind: the servo continued the published plan; never re-plan the past
-                        counters["skipped_ticks"] += due - k
-                        k = due
+                    if k < due:
+                        # Behind: the servo continues the published plan on its own. Resume one lookahead
+                        # later, so the next re-plan starts at a tick the servo has not reached by the time
+                        # it is published (a plan that took over in the servo's past would not continue
+                        # the commands it sent); the ticks between are the published plan's.
+                        counters["skipped_ticks"] += due + lookahead - k
+                        k = due + lookahead
+                        follower.skip_to(k * dt)
                     try:
+                        saved = follower.checkpoint()
                         q, qd, qdd = follower.state(k * dt)
                         if follower.plan_version != version:
-                            version = follower.plan_version
                             plan = follower.plan()
                             if plan is not None:
-                                board.publish(plan, k * dt)  # before the first command computed from it
+                                stamp = board.publish(plan, k * dt)  # before the first command from it
+                                if board.last_sent >= k and board.accepted != stamp:
+                                    # The servo decided tick k on its own before the plan was out (a stall
+                                    # inside the re-plan): undo the re-plan, re-plan a lookahead later.
+                                    follower.restore(saved)
+                                    counters["late_plans"] += 1
+                                    k = board.last_sent + 1 + lookahead
+                                    follower.skip_to(k * dt)
+                                    continue
+                            version = follower.plan_version
                     except SAMPLE_ERRORS as err:
                         restart_at_rest(err)
                         continue

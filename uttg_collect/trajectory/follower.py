@@ -13,8 +13,10 @@ the position limits are clipped and counted.
 
 from __future__ import annotations
 
+import copy
 import enum
 from abc import ABC, abstractmethod
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -131,6 +133,26 @@ class Follower(ABC):
     def plan_version(self) -> int:
         """Changes whenever the running plan may have changed."""
         return self.stats.plans
+
+    def skip_to(self, t: float) -> None:
+        """The output until ``t`` was the running plan (evaluated by someone else): continue from there.
+
+        A method that re-plans at instants of its own (precise mode at each knot) must not re-plan at one
+        before ``t``: the commands sent meanwhile followed the running plan past it.
+        """
+
+    def checkpoint(self) -> object:
+        """The follower's state, to ``restore`` if ``state`` calls (re-plans) must be undone (not pushes).
+
+        Why: on the wall clock a re-plan that finished after the servo had already passed its start time
+        cannot be used (it would not continue the commands sent); the planner puts the follower back and
+        re-plans later. Plans are immutable, so a shallow copy (containers copied) is a full snapshot.
+        """
+        return {key: copy.copy(value) if isinstance(value, (deque, list, dict, FollowerStats)) else value
+                for key, value in vars(self).items()}
+
+    def restore(self, checkpoint: object) -> None:
+        vars(self).update(checkpoint)  # type: ignore[call-overload]
 
     def _validated(self, q: np.ndarray) -> np.ndarray:
         arr = np.asarray(q, dtype=float)

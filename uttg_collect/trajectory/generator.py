@@ -182,6 +182,10 @@ class OnlineGenerator(Follower):
                                                               np.array([self._last_time]), rest))]
         return [(columns, self._plan.piecewise().since(self._last_time))]
 
+    def skip_to(self, t: float) -> None:
+        if self._renewal < t:  # the knot passed while the plan ran on: the next switch is at t
+            self._renewal = float(t)
+
     # -- start-up ---------------------------------------------------------------------------------
     def _start_with_ptp(self, t: float) -> None:
         if self.config.mode is Mode.PRECISE:

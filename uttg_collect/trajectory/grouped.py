@@ -52,6 +52,19 @@ class GroupedFollower(Follower):
     def plan_version(self) -> int:
         return self.plans
 
+    def skip_to(self, t: float) -> None:
+        for member in self.members:
+            member.skip_to(t)
+
+    def checkpoint(self) -> object:
+        return super().checkpoint(), [member.checkpoint() for member in self.members]
+
+    def restore(self, checkpoint: object) -> None:
+        own, members = checkpoint  # type: ignore[misc]
+        super().restore(own)
+        for member, saved in zip(self.members, members):
+            member.restore(saved)
+
     def _reset(self, t: float, q: np.ndarray) -> None:
         for group, member in zip(self.groups, self.members):
             member.reset(t, q[group])

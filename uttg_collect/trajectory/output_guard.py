@@ -23,8 +23,9 @@ from uttg_collect.trajectory.limits import JointLimits
 
 #: relative slack of the pass-through check (the plans are time-scaled to within 1e-6 of the limits)
 REL_TOL = 1e-6
-#: Ruckig plans against limits this much tighter, so its sampled moves pass the check with margin
-RUCKIG_MARGIN = 0.98
+#: Ruckig plans against the limits themselves: a plan running at a limit can be caught up with and rejoined
+#: (its samples are within them exactly, see the module docstring)
+RUCKIG_MARGIN = 1.0
 
 
 class OutputGuard:
@@ -102,8 +103,8 @@ class OutputGuard:
         moving = moving and bool(np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd)))
         for arrive_moving in ((True, False) if moving else (False,)):
             if arrive_moving:
-                inp.target_velocity = np.clip(qd, -0.9 * self._v_max, 0.9 * self._v_max).tolist()
-                inp.target_acceleration = np.clip(qdd, -0.9 * self._a_max, 0.9 * self._a_max).tolist()
+                inp.target_velocity = np.clip(qd, -self._v_max, self._v_max).tolist()
+                inp.target_acceleration = np.clip(qdd, -self._a_max, self._a_max).tolist()
             else:
                 inp.target_velocity = [0.0] * len(target)
                 inp.target_acceleration = [0.0] * len(target)
