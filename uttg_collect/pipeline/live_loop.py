@@ -150,6 +150,7 @@ def run_episode_live(
         while True:
             t = k * dt
             late = clock.sleep_until(t)
+            planner.board.begin_tick(k)
             planned = planner.command(k)
             q = output.send(*planned) if planned is not None else output.continue_plan(planner.board, t)
             planner.board.mark_sent(k)

@@ -10,7 +10,7 @@ Why evaluating a published plan continues exactly the commands already sent: a p
 limits and takes over from the running one with equal position, velocity and acceleration *at its start tick*,
 so it may only be used if the servo had not yet decided that tick from another plan. The handshake:
 
-- the servo marks every tick it has decided (``mark_sent``); on the first tick of an underrun it takes the
+- the servo marks the tick it is deciding and every tick it has decided (``begin_tick``, ``mark_sent``); on the first tick of an underrun it takes the
   newest plan in effect (everything it sent before came from the planner's ring, which the planner writes
   after publishing); during an underrun it takes a new plan only if the plan starts at the current tick or
   later, and it records every plan it takes (``accepted``);
@@ -21,14 +21,16 @@ so it may only be used if the servo had not yet decided that tick from another p
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from uttg_collect.trajectory.piecewise import GroupedPlan, PlanPackingError, from_flat, to_flat
 
 #: header: version, active slot, per slot (valid_from, used values, slot version), the servo's last decided
-#: tick, the version of the plan the servo last took
-HEADER = 10
-_SENT, _ACCEPTED = 8, 9
+#: tick, the version of the plan the servo last took, the tick the servo is deciding
+HEADER = 11
+_SENT, _ACCEPTED, _DECIDING = 8, 9, 10
 #: values per slot: 512 pieces of degree 5 over 14 joints with room to spare
 CAPACITY = 65536
 
@@ -49,7 +51,7 @@ class PlanBoard:
     def clear(self) -> None:
         self._values[:HEADER] = 0.0
         self._values[1] = -1.0  # no plan yet
-        self._values[_SENT] = -1.0
+        self._values[_SENT] = self._values[_DECIDING] = -1.0
         self._values[_ACCEPTED] = 0.0
         self._cache.clear()
         self._taken: tuple[float, list] | None = None
@@ -59,12 +61,24 @@ class PlanBoard:
         return self._values[start : start + CAPACITY]
 
     # -- the servo's progress -----------------------------------------------------------------------
+    def begin_tick(self, tick: int) -> None:
+        """Servo: deciding tick ``tick`` now (before it reads the ring or the board)."""
+        self._values[_DECIDING] = tick
+
     def mark_sent(self, tick: int) -> None:
         """Servo: tick ``tick`` is decided (a plan published later cannot take over at or before it)."""
         self._values[_SENT] = tick
 
     @property
     def last_sent(self) -> int:
+        return int(self._values[_SENT])
+
+    def settled_sent(self, timeout_s: float = 0.005) -> int:
+        """Planner: the servo's last decided tick, once it is not in the middle of deciding one (so that
+        ``accepted`` is final for it)."""
+        deadline = time.perf_counter() + timeout_s
+        while self._values[_DECIDING] > self._values[_SENT] and time.perf_counter() < deadline:
+            pass
         return int(self._values[_SENT])
 
     @property

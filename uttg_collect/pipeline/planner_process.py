@@ -122,7 +122,7 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
                             plan = follower.plan()
                             if plan is not None:
                                 stamp = board.publish(plan, k * dt)  # before the first command from it
-                                if board.last_sent >= k and board.accepted != stamp:
+                                if board.settled_sent() >= k and board.accepted != stamp:
                                     # The servo decided tick k on its own before the plan was out (a stall
                                     # inside the re-plan): undo the re-plan, re-plan a lookahead later.
                                     follower.restore(saved)
