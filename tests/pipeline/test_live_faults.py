@@ -75,6 +75,8 @@ def test_frozen_planner_never_makes_the_servo_step(method: str, seed: int) -> No
     assert len(stalls) >= 5
     assert result.counters["command_underruns"] > 0  # the faults really starved the servo
     assert result.counters["underrun_plan_ticks"] == result.counters["command_underruns"]  # none held
+    # the servo and the planner agree on which plan runs: the guard (last line of defence) barely ever acts
+    assert result.counters["guard_acted"] <= 0.01 * len(q)
     assert np.all(np.isfinite(q))
     assert metrics.limit_violations(q[:, arm], dt, rig.limits.subset(arm)) == 0
     assert q[:, grippers].min() >= 0.0 and q[:, grippers].max() <= 1.0

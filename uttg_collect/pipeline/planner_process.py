@@ -6,7 +6,13 @@ PlaCo IK solve; in a thread of the servo's process that delays the servo's wake-
 p99 3 ms at 200 Hz, vs 0.1 ms without). Here the child owns the follower: targets (or pose samples, solved by
 the same :class:`~uttg_collect.pipeline.input_stage.PoseSolver`) arrive through a queue, what happened to each
 goes back (``results``), and the child samples ``state()`` ``lookahead`` ticks ahead of the wall clock into a
-shared-memory ring that the servo thread reads without locks (``command(k)``). Both processes read the same
+shared-memory ring that the servo thread reads without locks (``command(k)``). Each new plan is published as
+coefficients on a :class:`~uttg_collect.pipeline.plan_board.PlanBoard` before the first ring command computed
+from it, so a servo that finds no command (the planner stalled) continues the plan itself. When the child
+finds itself behind, it never re-plans a tick the servo has passed: it resumes a lookahead later
+(``Follower.skip_to``), and a re-plan that the servo could not take in time is undone
+(``Follower.checkpoint``/``restore``). One bad sample (IK overflow, NaN) is counted and skipped; a failing
+re-plan lets the published plan finish at rest and starts a new follower there. Both processes read the same
 monotonic clock (``time.perf_counter`` is system-wide on Linux). One child serves a whole session; scripts
 that use the wall clock need the usual ``if __name__ == "__main__":`` guard (the child is spawned).
 """
