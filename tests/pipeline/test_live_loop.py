@@ -38,12 +38,14 @@ def test_servo_ticks_on_the_wall_clock_and_frames_are_all_kept() -> None:
     t, q = result.log.commands()
     assert result.clock == "wall" and result.reason == "time limit"
     assert len(t) == 200 and np.allclose(np.diff(t), 0.005)
-    # the commands: within the limits, and following the operator with the smooth preset's lag (~70 ms)
+    # the commands: within the limits, and following the operator with the smooth preset's lag (~70 ms; a
+    # loaded machine adds underruns, during which the command runs on toward the plan's rest)
     limits = load_robot("aloha").action_limits()
     assert metrics.limit_violations(q, 0.005, limits) == 0 and result.counters["guard_acted"] == 0
-    wanted = np.array([source.target(max(ti - 0.07, 0.0))[0] for ti in t])
-    settled = t > 0.4  # after the start-up move
-    assert np.abs(q[settled, 0] - wanted[settled]).max() < 0.03
+    ref_t = np.arange(0.4, 0.8, 0.04)
+    ref_q = np.array([source.target(ti)[:1] for ti in ref_t])
+    fit = metrics.latency(t, q[:, :1], ref_t, ref_q, max_lag=0.2)
+    assert 0.03 < fit.latency < 0.15 and fit.error < 0.01
     assert np.abs(q[:, 1:] - HOME[1:]).max() < 1e-3  # the other joints stay home
     # an underrun is sent from the published plan (never held); on an idle machine there are (almost) none
     assert result.counters["command_underruns"] == result.counters["underrun_plan_ticks"] < 20
