@@ -54,7 +54,7 @@ class PlanBoard:
         self._values[_SENT] = self._values[_DECIDING] = -1.0
         self._values[_ACCEPTED] = 0.0
         self._cache.clear()
-        self._taken: tuple[float, list] | None = None
+        self._taken = None
 
     def _slot(self, slot: int) -> np.ndarray:
         start = HEADER + slot * CAPACITY

@@ -127,8 +127,8 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
                         if follower.plan_version != version:
                             plan = follower.plan()
                             if plan is not None:
-                                stamp = board.publish(plan, k * dt)  # before the first command from it
-                                if board.settled_sent() >= k and board.accepted != stamp:
+                                published = board.publish(plan, k * dt)  # before the first command from it
+                                if board.settled_sent() >= k and board.accepted != published:
                                     # The servo decided tick k on its own before the plan was out (a stall
                                     # inside the re-plan): undo the re-plan, re-plan a lookahead later.
                                     follower.restore(saved)
