@@ -4,23 +4,17 @@ from __future__ import annotations
 
 import os
 import signal
-import threading
 from pathlib import Path
 
 import pytest
 
+from tests.cli.recording import SMALL, record_until_signalled
+from tests.cli.recording import load_dataset as _load
 from uttg_collect.cli.record import main, parse_config
 from uttg_collect.cli.record_config import RecordConfig, method_for, resolve
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 REPO = Path(__file__).resolve().parents[2]
-SMALL = ["--sim.width", "64", "--sim.height", "48", "--progress", "false", "--dataset.repo_id", "local/cli_test"]
-
-
-def _load(root):
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    return LeRobotDataset("local/cli_test", root=root, video_backend="pyav")
 
 
 def test_no_argument_defaults() -> None:
@@ -92,13 +86,7 @@ def test_existing_root_is_refused(tmp_path) -> None:
 
 def test_sigterm_discards_the_episode_and_finalizes(tmp_path) -> None:
     root = tmp_path / "term"
-    timer = threading.Timer(8.0, os.kill, args=(os.getpid(), signal.SIGTERM))
-    timer.start()
-    try:
-        code = main(["--dataset.root", str(root), "--dataset.num_episodes", "50", "--dataset.episode_time_s", "1",
-                     "--dataset.fps", "10", *SMALL])
-    finally:
-        timer.cancel()
+    code = record_until_signalled(root, 8.0, lambda: os.kill(os.getpid(), signal.SIGTERM))
     assert code == 130
     ds = _load(root)  # no repair needed after SIGTERM
     assert ds.num_episodes >= 1 and len(ds) == 10 * ds.num_episodes

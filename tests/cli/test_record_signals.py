@@ -11,16 +11,11 @@ import threading
 import time
 from pathlib import Path
 
+from tests.cli.recording import SMALL, record_until_signalled
+from tests.cli.recording import load_dataset as _load
 from uttg_collect.cli.record import main
 
 BIN = Path(sys.executable).parent
-SMALL = ["--sim.width", "64", "--sim.height", "48", "--progress", "false", "--dataset.repo_id", "local/cli_test"]
-
-
-def _load(root):
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    return LeRobotDataset("local/cli_test", root=root, video_backend="pyav")
 
 
 def test_two_sigints_10ms_apart_end_with_the_summary(tmp_path) -> None:
@@ -93,12 +88,7 @@ def test_the_first_sigterm_is_one_request(tmp_path) -> None:
         time.sleep(0.01)
         os.kill(os.getpid(), signal.SIGINT)
 
-    timer = threading.Timer(10.0, send)
-    timer.start()
-    try:
-        code = main(["--dataset.root", str(root), "--dataset.num_episodes", "50", "--dataset.episode_time_s", "1",
-                     "--dataset.fps", "10", *SMALL])
-    finally:
-        timer.cancel()
+    code = record_until_signalled(root, 10.0, send)
     assert code == 130
-    assert _load(root).num_episodes >= 0
+    ds = _load(root)  # finalized: it loads, and every saved episode is complete
+    assert len(ds) == 10 * ds.num_episodes
