@@ -23,9 +23,8 @@ from uttg_collect.trajectory.limits import JointLimits
 
 #: relative slack of the pass-through check (the plans are time-scaled to within 1e-6 of the limits)
 REL_TOL = 1e-6
-#: Ruckig plans against the limits themselves: a plan running at a limit can be caught up with and rejoined
-#: (its samples are within them exactly, see the module docstring)
-RUCKIG_MARGIN = 1.0
+#: Ruckig needs finite limits; an "unlimited" joint gets one no motion reaches (as ``baselines.RuckigTracker``)
+_UNLIMITED = 1e6
 
 
 class OutputGuard:
@@ -38,11 +37,13 @@ class OutputGuard:
         n = limits.num_joints
         self._otg = ruckig.Ruckig(n)
         self._input = ruckig.InputParameter(n)
-        self._input.max_velocity = (RUCKIG_MARGIN * limits.velocity).tolist()
-        self._input.max_acceleration = (RUCKIG_MARGIN * limits.acceleration).tolist()
-        self._input.max_jerk = (RUCKIG_MARGIN * limits.jerk).tolist()
-        self._v_max = RUCKIG_MARGIN * limits.velocity
-        self._a_max = RUCKIG_MARGIN * limits.acceleration
+        # Ruckig plans against the limits themselves, so a plan running at a limit can be caught up with and
+        # rejoined (its samples are within them exactly, see the module docstring).
+        self._v_max = np.minimum(limits.velocity, _UNLIMITED)
+        self._a_max = np.minimum(limits.acceleration, _UNLIMITED)
+        self._input.max_velocity = self._v_max.tolist()
+        self._input.max_acceleration = self._a_max.tolist()
+        self._input.max_jerk = np.minimum(limits.jerk, _UNLIMITED).tolist()
         self.acted = 0
         self.reset(np.zeros(n))
 
