@@ -27,7 +27,8 @@ START, END = "<!-- bench:stream:start -->", "<!-- bench:stream:end -->"
 
 
 def targets(rate: float, res: dict, base: dict) -> dict[str, bool]:
-    """The issue's operating points, relative to linear measured in the same run."""
+    """The operating points the presets are tuned for, relative to linear measured in the same run
+    (printed to stderr; the README table carries the figures only)."""
     low = rate <= 10
     s, f = res["uttg-smooth"], res["uttg-fast"]
     ok = lambda r: r["limit_violations"] == 0 and r["nonfinite"] == 0  # noqa: E731
@@ -56,7 +57,7 @@ def machine() -> str:
     return f"{platform.machine()}, {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
-def table(all_results: dict[float, dict], checks: dict[float, dict]) -> str:
+def table(all_results: dict[float, dict]) -> str:
     lines = [
         f"Measured {datetime.date.today().isoformat()} on {machine()} (`scripts/bench_stream.py`, 25 dev episodes, output 200 Hz, 12 arm joints).",
         "",
@@ -69,10 +70,6 @@ def table(all_results: dict[float, dict], checks: dict[float, dict]) -> str:
                 f"| {rate:g} Hz | {name} | {r['mav']:.3f} | {r['jerk_rms']:.0f} | {r['latency_ms']:.1f} | "
                 f"{1000 * r['tracking_error']:.2f} | {1000 * r['max_error']:.0f} | {r['limit_violations']} | {r['plan_ms_p99']:.2f} |"
             )
-    lines.append("")
-    for rate, c in checks.items():
-        lines.append(f"- {rate:g} Hz: smooth target {'met' if c['smooth'] else 'NOT met'}, fast target "
-                     f"{'met' if c['fast'] else 'NOT met'}, plan p99 ≤ 1 ms {'met' if c['plan_p99_le_1ms'] else 'NOT met'}")
     return "\n".join(lines)
 
 
@@ -99,7 +96,7 @@ def main() -> int:
         if {"linear", "uttg-smooth", "uttg-fast"} <= set(methods):
             checks[rate] = targets(rate, bench.results, bench.results["linear"])
         print(f"{rate:g} Hz done: {checks.get(rate)}", file=sys.stderr)
-    text = table(all_results, checks)
+    text = table(all_results)
     print(text)
     if args.json:
         args.json.write_text(json.dumps({"results": {str(k): v for k, v in all_results.items()}, "checks": {str(k): v for k, v in checks.items()}}, indent=2))

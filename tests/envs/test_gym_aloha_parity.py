@@ -6,7 +6,6 @@ gym-aloha's own task classes (dm_control) are the oracle here; the product never
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from scripted import aloha_transfer
 
 from uttg_collect.envs.aloha import AlohaEnv

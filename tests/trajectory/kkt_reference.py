@@ -44,9 +44,11 @@ def kkt_solve(intervals, data, weights, mu, t_ref, v0, a0, v_end=0.0, a_end=0.0)
         row[n + 1 :] = a[i]
         rows.append(row)
         rhs.append(d[i])
-    row = np.zeros(size); row[0] = 1; rows.append(row); rhs.append(data[0])
-    row = np.zeros(size); row[n + 1] = 1; rows.append(row); rhs.append(a0)
-    row = np.zeros(size); row[-1] = 1; rows.append(row); rhs.append(a_end)
+    for column, value in ((0, data[0]), (n + 1, a0), (-1, a_end)):  # fixed start, start and end acceleration
+        row = np.zeros(size)
+        row[column] = 1
+        rows.append(row)
+        rhs.append(value)
     e = np.array(rows)
     kkt = np.block([[h, e.T], [e, np.zeros((len(rows), len(rows)))]])
     sol = np.linalg.lstsq(kkt, np.concatenate([-g, rhs]), rcond=None)[0]

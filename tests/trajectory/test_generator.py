@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tests.trajectory.streams import assert_feasible_and_c2, drive, bounded_limits
+from tests.trajectory.streams import assert_feasible_and_c2, bounded_limits, drive
 from uttg_collect import metrics
 from uttg_collect.methods import UnknownMethodError, make_follower, parse_method
 from uttg_collect.trajectory.follower import InvalidTargetError, PushStatus

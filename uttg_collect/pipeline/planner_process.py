@@ -71,7 +71,7 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
     from uttg_collect.methods import make_follower
     from uttg_collect.pipeline.episode import follower_summary
     from uttg_collect.pipeline.plan_board import PlanBoard
-    from uttg_collect.trajectory.piecewise import end_time, evaluate
+    from uttg_collect.trajectory.piecewise import end_time, evaluate_state
 
     solver = _make_solver(ik, rate_in)
 
@@ -98,7 +98,7 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
                        type(err).__name__, err)
         plan = follower.plan() if follower is not None else None
         rest_t = max(end_time(plan), k * dt) if plan else k * dt
-        rest_q = evaluate(plan, rest_t, width) if plan else ring[(k - 1) % SLOTS, 1 : 1 + width].copy()
+        rest_q = evaluate_state(plan, rest_t, width)[0] if plan else ring[(k - 1) % SLOTS, 1 : 1 + width].copy()
         follower = make_follower(spec, limits, rate_in, rate_out, groups=groups)
         follower.reset(rest_t, rest_q)
         k, version = int(np.ceil(rest_t / dt - 1e-9)), None
@@ -182,7 +182,7 @@ def _planner_main(shm_name: str, board_name: str, width: int, spec: str, limits,
     except BaseException as err:  # noqa: BLE001 - reported to the parent, which ends the episode
         outbox.put(("error", f"{type(err).__name__}: {err}"))
     finally:
-        del ring
+        ring = None  # release the view before the segment is closed
         board = None
         shm.close()
         board_shm.close()

@@ -137,7 +137,7 @@ def _child(env_name: str, cameras: Sequence[str], render_config, spec, resume: b
             except BaseException as err:  # noqa: BLE001 - reported; a write error ends the session upstream
                 outbox.put(("error", type(err).__name__, str(err)))
     finally:
-        del ring, progress
+        ring = progress = None  # release the views before the segment is closed
         shm.close()
         renderer.close()
         env.close()

@@ -108,14 +108,6 @@ class PiecewisePolynomial:
 GroupedPlan = Sequence[tuple[np.ndarray, PiecewisePolynomial]]
 
 
-def evaluate(plan: GroupedPlan, t: float, num_joints: int) -> np.ndarray:
-    """Positions ``(num_joints,)`` of a grouped plan at ``t``."""
-    q = np.empty(num_joints)
-    for columns, poly in plan:
-        q[columns] = poly.position(t)
-    return q
-
-
 def evaluate_state(plan: GroupedPlan, t: float, num_joints: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity and acceleration ``(num_joints,)`` each of a grouped plan at ``t``."""
     out = np.empty((3, num_joints))
