@@ -1,9 +1,9 @@
 """Stream benchmark at several input rates, side by side with the baselines in one run.
 
 Runs what ``uttg-evaluate stream`` runs, checks the smooth/fast operating points against ``linear`` measured
-in the same run, and (with ``--readme``) writes the table between the README's bench markers.
+in the same run, and (with ``--readme``) writes the table between the bench markers of that file (docs/benchmarks.md).
 
-    uv run python scripts/bench_stream.py --input ../shared/data/aloha_transfer_cube_human_dev.npz --readme README.md
+    uv run python scripts/bench_stream.py --input <recordings.npz> --readme docs/benchmarks.md
 """
 
 from __future__ import annotations

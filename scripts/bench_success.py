@@ -1,4 +1,4 @@
-"""The README's success table: every method at several input rates on a recordings file, one run.
+"""The success table of docs/simulations.md: every method at several input rates on a recordings file, one run.
 
     uv run python scripts/bench_success.py --input ../shared/data/aloha_transfer_cube_human_dev.npz \\
         [--rates 10,5] [--rate-out 200] [--methods ...] [--markdown results.md] [--json results.json]

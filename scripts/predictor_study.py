@@ -4,8 +4,8 @@ For each delay, runs each mode with and without ``+kf`` on the same episodes and
 (what the robot is behind the operator *now*) and the MAV; writes a markdown table and a PNG plot, and
 optionally puts both into the README between the predictor markers.
 
-    uv run python scripts/predictor_study.py --input ../shared/data/aloha_transfer_cube_human_dev.npz \
-        --out docs/predictor_study.png --readme README.md
+    uv run python scripts/predictor_study.py --input <recordings.npz> \
+        --out docs/predictor_study.png --readme docs/benchmarks.md
 """
 
 from __future__ import annotations

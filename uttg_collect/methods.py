@@ -40,7 +40,7 @@ class UnknownMethodError(UttgError, ValueError):
     """A method name or parameter that does not exist."""
 
 
-#: Tuned operating points (see README "Benchmarks"): name -> (base method, parameters).
+#: Tuned operating points (see docs/benchmarks.md): name -> (base method, parameters).
 PRESETS: dict[str, tuple[str, dict[str, str]]] = {
     # Smoothness first: knots on a grid 1.5 input periods after each sample, one predicted point, strong
     # smoothing. (``jump`` stays at its default: with jump=8 or 25 the scripted ALOHA operator's step-like
