@@ -26,7 +26,7 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import uttg_collect.envs  # noqa: E402,F401
 from uttg_collect.pipeline.clocks import WallClock  # noqa: E402
 from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
-from uttg_collect.pipeline.live_loop import run_episode_live  # noqa: E402
+from uttg_collect.pipeline.episode_loop import run_episode  # noqa: E402
 from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
 from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
 
@@ -68,7 +68,7 @@ def main() -> int:
     try:
         while measured < args.seconds:
             length = min(12.0, args.seconds - measured)
-            result = run_episode_live(rig, EpisodeSpec(episode, episode, length), sink, clock=clock)
+            result = run_episode(rig, EpisodeSpec(episode, episode, length), sink, clock=clock)
             t, _ = result.log.commands()
             lateness = np.asarray(result.log.command_late)
             late.append(lateness[1:])  # tick 0 waits for the thread start-up

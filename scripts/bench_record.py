@@ -26,8 +26,8 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 import uttg_collect.envs  # noqa: E402,F401  (headless GL before mujoco)
 from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
+from uttg_collect.pipeline.episode_loop import run_episode  # noqa: E402
 from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
-from uttg_collect.pipeline.sim_loop import run_episode_sim  # noqa: E402
 from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
 
 
@@ -40,7 +40,7 @@ def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
     started = time.perf_counter()
     try:
         for seed in tqdm(range(seeds), desc=f"{robot} success", unit="ep"):
-            r = run_episode_sim(rig, EpisodeSpec(seed, seed, 25.0))
+            r = run_episode(rig, EpisodeSpec(seed, seed, 25.0))
             results.append({"seed": seed, "success": r.success, "max_reward": r.max_reward, "reason": r.reason,
                              "rejected_plans": r.follower_stats.get("rejected_plans"), "wall_s": r.wall_s})
     finally:

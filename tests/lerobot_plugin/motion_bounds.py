@@ -62,13 +62,14 @@ def assert_within_limits(times: np.ndarray, commands: np.ndarray, limits: JointL
 
 
 def record_commands(pipeline: Any, into: list[tuple[float, np.ndarray]]) -> None:
-    """Append (time, command) for every ``pipeline.command(t)`` call: the servo's ticks (and, on the sim
-    clock, the frames), i.e. exactly what ``get_action()`` can return."""
+    """Append (time, command) for every ``pipeline.command(k, t)`` call: the servo's ticks, i.e. exactly
+    what ``get_action()`` can return."""
     original = pipeline.command
 
-    def command(t: float) -> np.ndarray:
-        q = original(t)
-        into.append((float(t), np.array(q, dtype=float)))
+    def command(k: int, t: float, late: float | None = None) -> np.ndarray | None:
+        q = original(k, t, late)
+        if q is not None:
+            into.append((float(t), np.array(q, dtype=float)))
         return q
 
     pipeline.command = command

@@ -48,7 +48,7 @@ def _record_ticks(teleop: Uttg) -> list[tuple[float, np.ndarray]]:
     """Record every servo tick's command from now on; return once two are in (so every later
     ``get_action()`` answers a recorded command)."""
     ticks: list[tuple[float, np.ndarray]] = []
-    record_commands(teleop._session.pipeline, ticks)
+    record_commands(teleop._session.clock.pipeline, ticks)
     deadline = time.perf_counter() + 10.0
     while len(ticks) < 2 and time.perf_counter() < deadline:
         time.sleep(0.005)
@@ -165,7 +165,7 @@ def test_degree_units_convert_the_leader_in_and_the_command_out(tmp_path, regist
     try:
         time.sleep(0.3)
         action = teleop.get_action()
-        planned = teleop._session.driver.command()  # before the unit conversion
+        planned = teleop._session.clock.command()  # before the unit conversion
     finally:
         teleop.disconnect()
     assert np.array(list(action.values())) == pytest.approx(np.array(list(rest.values())), abs=1e-6)

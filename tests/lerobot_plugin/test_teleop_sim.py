@@ -10,7 +10,7 @@ import pytest
 from lerobot.utils.utils import log_say
 
 from tests.lerobot_plugin.config_plugin_test_leader import PluginTestLeaderConfig
-from tests.lerobot_plugin.motion_bounds import assert_within_limits, record_commands, worst_ratios
+from tests.lerobot_plugin.motion_bounds import assert_within_limits, record_commands
 from uttg_collect.kinematics import load_robot
 from uttg_collect.lerobot_plugin import (
     Uttg,
@@ -39,8 +39,10 @@ def _loop(robot, teleop, frames: int) -> np.ndarray:
 
 
 def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=UttgSimAlohaConfig,
-                      method: str | None = None, ticks: list | None = None) -> np.ndarray:
-    """``frames`` LeRobot loop iterations; ``ticks`` (if given) receives every (time, command) of the servo."""
+                      method: str | None = None, ticks: list | None = None,
+                      counters: dict | None = None) -> np.ndarray:
+    """``frames`` LeRobot loop iterations; ``ticks`` (if given) receives every (time, command) of the servo,
+    ``counters`` the pipeline's counters at the end."""
     registry = SimRobotRegistry()
     robot = robot_cls(config_cls(cameras={}, calibration_dir=tmp_path), registry=registry)
     teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path, method=method),
@@ -48,11 +50,13 @@ def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=
     assert list(teleop.action_features) == list(robot.action_features)
     teleop.connect()  # LeRobot connects the teleoperator first
     if ticks is not None:  # the sim clock runs inside get_action(): nothing has ticked yet
-        record_commands(teleop._session.pipeline, ticks)
+        record_commands(teleop._session.clock.pipeline, ticks)
     robot.connect()
     try:
         return _loop(robot, teleop, frames)
     finally:
+        if counters is not None:
+            counters.update(teleop._session.clock.pipeline.counters())
         teleop.disconnect()
         robot.disconnect()
 
@@ -81,20 +85,22 @@ LIMITED_METHODS = ["uttg-smooth", "uttg-fast", "uttg-precise+kf", "uttg-rapid", 
 
 @pytest.mark.parametrize("method", [*LIMITED_METHODS, "zoh", "linear"])
 def test_scripted_commands_stay_within_the_robot_limits_at_every_servo_tick(tmp_path, method):
-    """Every servo tick (200 Hz) and every frame (30 fps) of the scripted reach, per method, against the
-    ALOHA's own velocity/acceleration limits. The baselines ``zoh`` and ``linear`` do step (that is what
-    they are), so they must fail the same check: the check can fail."""
+    """Every servo tick (200 Hz) of the scripted reach, per method, against the ALOHA's own
+    velocity/acceleration limits. The UTTG methods and Ruckig are within them by construction and the output
+    guard never acts; the baselines ``zoh`` and ``linear`` do step (that is what they are), and the guard
+    catches every step, so what is sent stays within the limits too."""
     ticks: list[tuple[float, np.ndarray]] = []
-    frames = _scripted_session(tmp_path, 60, method=method, ticks=ticks)
+    counters: dict = {}
+    frames = _scripted_session(tmp_path, 60, method=method, ticks=ticks, counters=counters)
     times, commands = _unique_ticks(ticks)
     assert len(times) >= 350  # 2 s of 200 Hz ticks
+    v_ratio, a_ratio = assert_within_limits(times, commands, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
+    assert v_ratio > 0.3 and a_ratio > 0.5  # the reach does load the limits: the bound is not vacuous
     if method in LIMITED_METHODS:
-        v_ratio, a_ratio = assert_within_limits(times, commands, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
+        assert counters["guard_acted"] == 0
         assert_within_limits(FRAME_DT * np.arange(len(frames)), frames, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
-        assert v_ratio > 0.3 and a_ratio > 0.5  # the reach does load the limits: the bound is not vacuous
     else:
-        v_ratio, a_ratio = worst_ratios(times, commands, ALOHA_LIMITS, skip_acceleration=GRIPPERS)
-        assert a_ratio > 2.0
+        assert counters["guard_acted"] > 10
 
 
 def _unique_ticks(ticks: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
@@ -129,7 +135,7 @@ def test_a_new_scene_starts_a_new_source_episode(aloha_robot, registry, tmp_path
         moved = _loop(aloha_robot, teleop, 30)[-1]
         log_say("Recording episode 1", play_sounds=False)
         first = _loop(aloha_robot, teleop, 1)[0]
-        assert teleop._session.pipeline.episodes == 2
+        assert teleop._session.clock.episodes == 2
         assert aloha_robot.snapshot().scene["seed"] == 1
         home = aloha_robot.home_action
         assert np.abs(first - home).max() < np.abs(moved - home).max()  # restarted from the home posture
@@ -141,7 +147,7 @@ def test_source_crash_on_the_sim_clock_decelerates_to_rest(aloha_robot, registry
     teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path), registry=registry)
     teleop.connect()
     ticks: list[tuple[float, np.ndarray]] = []
-    record_commands(teleop._session.pipeline, ticks)
+    record_commands(teleop._session.clock.pipeline, ticks)
     try:
         _loop(aloha_robot, teleop, 24)
         source = teleop._session.source
@@ -167,9 +173,9 @@ def test_leader_on_the_wall_clock_drives_a_linked_sim_robot(aloha_robot, registr
                   registry=registry)
     teleop.connect()
     try:
-        assert teleop._session.driver.kind == "wall"
+        assert teleop._session.clock.kind == "wall"
+        actions = [_loop(aloha_robot, teleop, 1)[0]]  # the first waits for the planner process's first plan
         start = time.perf_counter()
-        actions = []
         while time.perf_counter() - start < 0.8:
             actions.append(_loop(aloha_robot, teleop, 1)[0])
             time.sleep(0.02)

@@ -265,7 +265,7 @@ def test_hostile_datagram_soak_100k_against_a_live_recording() -> None:
     from uttg_collect.pipeline.clocks import WallClock
     from uttg_collect.pipeline.episode import EpisodeSpec
     from uttg_collect.pipeline.episode_end import EpisodeEvents
-    from uttg_collect.pipeline.live_loop import run_episode_live
+    from uttg_collect.pipeline.episode_loop import run_episode
     from uttg_collect.pipeline.rig import Rig, RigConfig
 
     n, valid_period = 100_000, 0.02
@@ -304,7 +304,7 @@ def test_hostile_datagram_soak_100k_against_a_live_recording() -> None:
     t0 = time.perf_counter()
     supervisor.start()
     try:
-        result = run_episode_live(rig, EpisodeSpec(0, 0, 900.0), None, events, clock=clock)
+        result = run_episode(rig, EpisodeSpec(0, 0, 900.0), None, events, clock=clock)
     finally:
         done.wait(timeout=120)
         rig.close()

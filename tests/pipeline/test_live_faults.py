@@ -19,7 +19,7 @@ from uttg_collect.evaluation.live_faults import FastOperator, run_with_faults
 from uttg_collect.kinematics import load_robot
 from uttg_collect.pipeline.clocks import WallClock
 from uttg_collect.pipeline.episode import EpisodeSpec
-from uttg_collect.pipeline.live_loop import run_episode_live
+from uttg_collect.pipeline.episode_loop import run_episode
 from uttg_collect.pipeline.rig import Rig, RigConfig
 
 ROBOT = load_robot("aloha")
@@ -53,7 +53,7 @@ def test_underruns_are_stored_with_the_episode() -> None:
         timer = threading.Timer(0.5, lambda: (os.kill(planner.pid, signal.SIGSTOP), threading.Timer(
             0.15, os.kill, args=(planner.pid, signal.SIGCONT)).start()))
         timer.start()
-        result = run_episode_live(rig, EpisodeSpec(0, 0, 1.2), None, clock=clock)
+        result = run_episode(rig, EpisodeSpec(0, 0, 1.2), None, clock=clock)
         meta = episode_meta(rig, result, "task", {})
     finally:
         rig.close()

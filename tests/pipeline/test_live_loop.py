@@ -14,8 +14,8 @@ from uttg_collect.kinematics import load_robot
 from uttg_collect.pipeline.clocks import WallClock
 from uttg_collect.pipeline.episode import EpisodeSpec
 from uttg_collect.pipeline.episode_end import EpisodeEvents
+from uttg_collect.pipeline.episode_loop import run_episode
 from uttg_collect.pipeline.frames import ListSink
-from uttg_collect.pipeline.live_loop import run_episode_live
 from uttg_collect.pipeline.rig import Rig, RigConfig
 
 HOME = load_robot("aloha").home_action
@@ -27,7 +27,7 @@ def _run(source, time_limit: float, events: EpisodeEvents | None = None, **kwarg
     rig.open_source(clock.now)
     sink = ListSink()
     try:
-        return run_episode_live(rig, EpisodeSpec(0, 0, time_limit), sink, events, clock=clock), sink
+        return run_episode(rig, EpisodeSpec(0, 0, time_limit), sink, events, clock=clock), sink
     finally:
         rig.close()
 
@@ -125,7 +125,7 @@ def test_pose_stream_drives_the_robot_through_ik() -> None:
     sender = threading.Thread(target=send)
     sender.start()
     try:
-        result = run_episode_live(rig, EpisodeSpec(0, 0, 1.8), None, clock=clock)
+        result = run_episode(rig, EpisodeSpec(0, 0, 1.8), None, clock=clock)
     finally:
         sender.join()
         sock.close()
@@ -152,7 +152,7 @@ def test_live_recording_through_the_recorder_process(tmp_path) -> None:
                        "live task")
     recorder = RecorderProcess(rig.env_name, rig.cameras, rig.render_config, spec, nq=rig.env.model.nq)
     try:
-        result = run_episode_live(rig, EpisodeSpec(0, 0, 1.0), recorder, clock=clock)
+        result = run_episode(rig, EpisodeSpec(0, 0, 1.0), recorder, clock=clock)
         assert result.frames == 20
         assert recorder.save_episode({"scene": result.scene}, result.log.arrays()) == 0
     finally:

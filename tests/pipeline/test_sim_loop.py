@@ -11,9 +11,9 @@ import pytest
 import uttg_collect.envs  # noqa: F401  (headless GL before mujoco)
 from tests.pipeline.helpers import WaveSource
 from uttg_collect.pipeline.episode import EpisodeSpec
+from uttg_collect.pipeline.episode_loop import run_episode
 from uttg_collect.pipeline.frames import ListSink
 from uttg_collect.pipeline.rig import Rig, RigConfig
-from uttg_collect.pipeline.sim_loop import run_episode_sim
 from uttg_collect.sources.scripted.operator import ScriptedSource
 
 
@@ -35,7 +35,7 @@ def test_frames_follow_the_dataset_fps_not_the_io_rates(aloha_home) -> None:
     rig = _rig(source, robot="aloha", fps=30, output_rate=200.0, cameras=("top",), width=64, height=48)
     sink = ListSink()
     try:
-        result = run_episode_sim(rig, EpisodeSpec(0, 0, time_limit_s=1.0), sink)
+        result = run_episode(rig, EpisodeSpec(0, 0, time_limit_s=1.0), sink)
     finally:
         rig.close()
     assert result.reason == "time limit" and result.frames == 30 == len(sink.frames)
@@ -54,7 +54,7 @@ def test_a_dying_source_brings_the_command_to_rest_and_ends_the_episode(aloha_ho
     source = WaveSource(aloha_home, amplitude=0.3, duration_s=10.0, fail_at=0.6)
     rig = _rig(source, robot="aloha", cameras=(), tail_s=0.2)
     try:
-        result = run_episode_sim(rig, EpisodeSpec(0, 0, time_limit_s=8.0))
+        result = run_episode(rig, EpisodeSpec(0, 0, time_limit_s=8.0))
     finally:
         rig.close()
     assert result.reason.startswith("source failed: test source unplugged")
@@ -69,7 +69,7 @@ def test_a_dying_source_brings_the_command_to_rest_and_ends_the_episode(aloha_ho
 def test_scripted_task_is_solved_through_ik_and_uttg(robot: str) -> None:
     rig = _rig(ScriptedSource(25.0), robot=robot, cameras=())
     try:
-        result = run_episode_sim(rig, EpisodeSpec(0, seed=1, time_limit_s=25.0))
+        result = run_episode(rig, EpisodeSpec(0, seed=1, time_limit_s=25.0))
     finally:
         rig.close()
     assert result.success, f"{robot}: max reward {result.max_reward}, {result.reason}"

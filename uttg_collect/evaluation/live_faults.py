@@ -17,7 +17,7 @@ from uttg_collect.kinematics import load_robot
 from uttg_collect.kinematics.robot_config import RobotConfig
 from uttg_collect.pipeline.clocks import WallClock
 from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec
-from uttg_collect.pipeline.live_loop import run_episode_live
+from uttg_collect.pipeline.episode_loop import run_episode
 from uttg_collect.pipeline.rig import Rig, RigConfig
 from uttg_collect.sources.base import EpisodeContext, Sample, Source
 
@@ -87,7 +87,7 @@ def run_with_faults(method: str, seconds: float, seed: int, faults: bool = True,
         if faults:
             freezer.start()
         try:
-            result = run_episode_live(rig, EpisodeSpec(0, seed, seconds), None, clock=clock)
+            result = run_episode(rig, EpisodeSpec(0, seed, seconds), None, clock=clock)
         finally:
             stop.set()
             if faults:

@@ -15,18 +15,25 @@ from typing import Any
 import numpy as np
 
 from uttg_collect.lerobot_plugin.action_keys import check_inner_keys, robot_action_keys
-from uttg_collect.lerobot_plugin.command_pipeline import CommandPipeline
 from uttg_collect.lerobot_plugin.config_uttg import UttgConfig
 from uttg_collect.lerobot_plugin.errors import PluginConfigError
 from uttg_collect.lerobot_plugin.registry import SimLink, SimRobotRegistry
 from uttg_collect.lerobot_plugin.scene_views import LinkedSceneView, RestingSceneView
+from uttg_collect.lerobot_plugin.teleop_clock import SimTeleopClock, WallTeleopClock
 from uttg_collect.lerobot_plugin.units import leader_entries, unit_scales
+from uttg_collect.pipeline.command_pipeline import CommandPipeline
+from uttg_collect.pipeline.sim_driver import SimClockDriver
+from uttg_collect.pipeline.wall_driver import WallClockDriver
 from uttg_collect.sources.base import Source, SourceContext
 from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
 
 logger = logging.getLogger(__name__)
 
 CLOCKS = ("auto", "sim", "wall")
+#: wall clock: how far ahead of each tick the planner process computes its command [s]
+COMMAND_LOOKAHEAD_S = 0.02
+#: wall clock: a servo this many ticks late skips ahead (the robot only takes the newest command)
+MAX_LAG_TICKS = 5
 
 
 def resolve_model(config: UttgConfig, link: SimLink | None) -> str:
@@ -76,31 +83,29 @@ class TeleopSession:
 
     keys: tuple[str, ...]
     source: Source
-    pipeline: CommandPipeline
-    driver: Any
+    clock: SimTeleopClock | WallTeleopClock
     link: SimLink | None
     method: str
     #: robot units per SI unit (``--teleop.units``)
     scales: np.ndarray
 
     def command(self) -> np.ndarray:
-        return self.driver.command() * self.scales
+        return self.clock.command() * self.scales
 
     def close(self) -> None:
         try:
-            self.driver.close()
+            self.clock.close()
         finally:
             if self.link is not None:
                 self.link.set_scene_provider(None)
             self.source.close()
-            logger.info("uttg teleoperator closed: %s", self.pipeline.summary())
+            logger.info("uttg teleoperator closed: %s", self.clock.summary())
 
 
 def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSession:
     """Build, check and start everything (see module docstring)."""
     from uttg_collect.kinematics import load_robot
     from uttg_collect.methods import UnknownMethodError, make_follower
-    from uttg_collect.pipeline.input_stage import InputStage
     from uttg_collect.pipeline.rig import planning_limits
     from uttg_collect.pipeline.source_factory import build_source
 
@@ -135,48 +140,60 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     home = np.asarray(link.home_action if link is not None else robot.home_action, dtype=float)
     fk = _lazy_fk(robot)
     view = LinkedSceneView(link, fk) if link is not None else RestingSceneView(home, fk)
-    ik = None
-    if source.kind == "poses":
-        from uttg_collect.kinematics.ik import PoseIK
-
-        ik = PoseIK(robot, dt=1.0 / source.nominal_rate, posture_weight=config.ik_posture_weight)
-    stage = InputStage(robot.action_dim, source.nominal_rate, ik, source.foreign_clock)
-    lower, upper = robot.action_limits().lower, robot.action_limits().upper
-    pipeline = CommandPipeline(
-        source, stage,
-        lambda: make_follower(method, limits, source.nominal_rate, config.rate_out, groups=robot.actuator_groups),
-        lower, upper, home, config.watchdog_s,
-    )
-    if clock == "sim":
-        from uttg_collect.lerobot_plugin.sim_driver import SimClockDriver
-
-        driver: Any = SimClockDriver(pipeline, link, view, config.rate_out)  # type: ignore[arg-type]
+    driver = _driver(clock, method, robot, model, source, limits, config)
+    teleop_clock: SimTeleopClock | WallTeleopClock
+    if isinstance(driver, SimClockDriver):
+        assert link is not None
+        teleop_clock = SimTeleopClock(driver, link, view)
     else:
-        from uttg_collect.lerobot_plugin.live_driver import WallClockDriver
-
-        driver = WallClockDriver(pipeline, config.rate_out, view, link, config.first_input_timeout_s)
+        teleop_clock = WallTeleopClock(driver, view, link, home, config.first_input_timeout_s)
 
     context = SourceContext(
         action_names=tuple(robot.action_names), home_action=home, num_end_effectors=len(robot.end_effectors),
-        gripper_indices=tuple(robot.gripper_indices), now=driver.now, env_name=link.env_name if link else "",
+        gripper_indices=tuple(robot.gripper_indices), now=teleop_clock.now, env_name=link.env_name if link else "",
     )
-    if clock == "wall":
+    if isinstance(driver, WallClockDriver):
         driver.clock.start()  # sources stamp on this clock from open() on
     try:
         source.open(context)
         if link is not None:
             link.set_scene_provider(source.initial_scene)
-        driver.start()
+        teleop_clock.start()
     except BaseException:
         source.close()  # a leader that connected must not stay connected
         if link is not None:
             link.set_scene_provider(None)
+        if isinstance(driver, WallClockDriver):
+            driver.stop()
+            driver.planner.close()
         raise
     logger.info("uttg teleoperator: %s source (%g Hz) -> %s at %g Hz on the %s clock, robot model %s%s",
                 source.name, source.nominal_rate, method, config.rate_out, clock, model,
                 f", linked to sim robot {link.env_name}" if link is not None else "")
-    return TeleopSession(keys=keys, source=source, pipeline=pipeline, driver=driver, link=link, method=method,
-                         scales=scales)
+    return TeleopSession(keys=keys, source=source, clock=teleop_clock, link=link, method=method, scales=scales)
+
+
+def _driver(clock: str, method: str, robot: Any, model: str, source: Source, limits: Any,
+            config: UttgConfig) -> SimClockDriver | WallClockDriver:
+    """The command pipeline of this teleoperator on its clock (the planner in a child process on the wall)."""
+    from uttg_collect.pipeline.command_output import CommandOutput
+    from uttg_collect.pipeline.input_stage import InputStage
+    from uttg_collect.pipeline.planner import Planner, PlannerSpec
+
+    groups = None if robot.actuator_groups is None else tuple(tuple(int(j) for j in g) for g in robot.actuator_groups)
+    spec = PlannerSpec(method, limits, groups, source.nominal_rate, config.rate_out,
+                       ik_robot=model if source.kind == "poses" else None, ik_posture_weight=config.ik_posture_weight)
+    stage = InputStage(robot.action_dim, source.foreign_clock)
+    output = CommandOutput(limits, robot.action_limits(), 1.0 / config.rate_out)
+    if clock == "sim":
+        pipeline = CommandPipeline(source, stage, Planner(spec), output, config.watchdog_s)
+        return SimClockDriver(pipeline, config.rate_out)
+    from uttg_collect.pipeline.planner_process import PlannerProcess
+
+    lookahead = max(1, round(COMMAND_LOOKAHEAD_S * config.rate_out))
+    pipeline = CommandPipeline(source, stage, PlannerProcess(spec, lookahead), output, config.watchdog_s,
+                               drop_stale=True)
+    return WallClockDriver(pipeline, config.rate_out, max_lag_ticks=MAX_LAG_TICKS)
 
 
 def _prepare_leader(

@@ -1,9 +1,10 @@
 """The ``uttg`` teleoperator: an inner source, IK, Kalman predictor and UTTG generator behind LeRobot's API.
 
 ``get_action()`` returns the generator's joint command at call time, keyed exactly like the robot's
-``action_features``. With a uttg sim robot and scripted/replay input the pipeline runs on the robot's
-simulated clock inside ``get_action()`` (:mod:`sim_driver`); otherwise on its own input and servo threads
-on the wall clock (:mod:`live_driver`). If the input dies, ``get_action()`` keeps answering with a command
+``action_features``, from the project's one command pipeline (:mod:`uttg_collect.pipeline.command_pipeline`).
+With a uttg sim robot and scripted/replay input it runs on the robot's simulated clock inside
+``get_action()``; otherwise on its own input and servo threads on the wall clock, planning in a child
+process (:mod:`teleop_clock`). If the input dies, ``get_action()`` keeps answering with a command
 that decelerates to rest and holds, and the reason is logged.
 """
 

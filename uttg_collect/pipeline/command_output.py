@@ -19,26 +19,42 @@ from uttg_collect.trajectory.piecewise import evaluate_state
 
 
 class CommandOutput:
-    """``reset(q)`` at rest, then ``send(...)`` or ``continue_plan(board, t)`` once per tick."""
+    """``reset(q)`` at rest (None: unknown, the first command sent sets it), then ``send(...)``,
+    ``continue_plan(board, t)`` or ``hold()`` once per tick."""
 
     def __init__(self, planning_limits: JointLimits, robot_limits: JointLimits, dt: float) -> None:
         self.guard = OutputGuard(planning_limits, dt)
         self.lower, self.upper = robot_limits.lower, robot_limits.upper
         self.num_joints = planning_limits.num_joints
-        self.reset(np.zeros(self.num_joints))
+        self.reset(None)
 
-    def reset(self, q: np.ndarray) -> None:
-        self.guard.reset(q)
+    def reset(self, q: np.ndarray | None) -> None:
+        self._known = q is not None
+        if q is not None:
+            self.guard.reset(q)
         self.underruns = 0  # ticks the planner had not computed in time
         self.plan_ticks = 0  # of those, ticks sent from the published plan
         self.startup_ticks = 0  # ticks before the planner's first command: the robot rests where it was reset
         self._plan = None
         self._started = self._in_underrun = False
 
+    @property
+    def started(self) -> bool:
+        """The robot's position is known (reset with one, or a first command was sent)."""
+        return self._known
+
     def send(self, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None) -> np.ndarray:
         """The command to send for the desired state (``qd``/``qdd`` when known, as a plan gives them)."""
+        if not self._known:  # the first command of a robot whose position was unknown: it starts there
+            self.guard.reset(q)
+            self._known = True
         self._started, self._in_underrun = True, False
         return self._emit(q, qd, qdd)
+
+    def hold(self) -> np.ndarray:
+        """No desired state this tick: stay where the last command was, brought to rest."""
+        q = self.guard.state[0]
+        return self._emit(q, np.zeros_like(q), np.zeros_like(q))
 
     def continue_plan(self, board, t: float) -> np.ndarray:
         """An underrun at ``t``: continue the published plan (see :mod:`plan_board` for which one)."""
@@ -51,13 +67,16 @@ class CommandOutput:
         self.underruns += 1
         self._in_underrun = True
         if self._plan is None:  # nothing readable: stay where the last command was, brought to rest
-            q = self.guard.state[0]
-            return self._emit(q, np.zeros_like(q), np.zeros_like(q))
+            return self.hold()
         self.plan_ticks += 1
         return self._emit(*evaluate_state(self._plan, t, self.num_joints))
 
     def _emit(self, q: np.ndarray, qd: np.ndarray | None, qdd: np.ndarray | None) -> np.ndarray:
-        return np.clip(self.guard.command(q, qd, qdd), self.lower, self.upper)
+        return self.clip(self.guard.command(q, qd, qdd))
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """Into the robot's own position range."""
+        return np.clip(q, self.lower, self.upper)
 
     @property
     def guard_acted(self) -> int:

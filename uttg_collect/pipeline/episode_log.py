@@ -7,7 +7,9 @@ loop/servo thread, frames by the loop); ``arrays()`` packs them into the ``.npz`
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -40,6 +42,45 @@ class InputRow:
     reason: str | None = None  # why it was rejected
 
 
+class InputLog(Protocol):
+    """Where the command pipeline records inputs, what became of them, and the commands sent."""
+
+    def add_input(self, row: InputRow) -> int: ...
+
+    def row(self, index: int) -> InputRow | None: ...
+
+    def set_status(self, index: int, status: str) -> None: ...
+
+    def add_command(self, t: float, q: np.ndarray, late: float | None = None) -> None: ...
+
+
+class InputCounts:
+    """An :class:`InputLog` for sessions that run for hours (the LeRobot teleoperator): counts, no history.
+
+    A row is kept only until its push outcome is known.
+    """
+
+    def __init__(self) -> None:
+        self.rows = 0
+        self.status: Counter[str] = Counter()
+        self._pending: dict[int, InputRow] = {}
+
+    def add_input(self, row: InputRow) -> int:
+        self.rows += 1
+        self._pending[self.rows - 1] = row
+        return self.rows - 1
+
+    def row(self, index: int) -> InputRow | None:
+        return self._pending.get(index)
+
+    def set_status(self, index: int, status: str) -> None:
+        self.status[status] += 1
+        self._pending.pop(index, None)
+
+    def add_command(self, t: float, q: np.ndarray, late: float | None = None) -> None:
+        """Commands are not kept."""
+
+
 @dataclass
 class EpisodeLog:
     kind: str  # "joints" or "poses"
@@ -57,8 +98,11 @@ class EpisodeLog:
         self.inputs.append(row)
         return len(self.inputs) - 1
 
-    def set_status(self, row: int, status: str) -> None:
-        self.push_status[row] = STATUS_CODES[status]
+    def row(self, index: int) -> InputRow | None:
+        return self.inputs[index]
+
+    def set_status(self, index: int, status: str) -> None:
+        self.push_status[index] = STATUS_CODES[status]
 
     def add_command(self, t: float, q: np.ndarray, late: float | None = None) -> None:
         self.command_t.append(t)

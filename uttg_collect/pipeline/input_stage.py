@@ -1,4 +1,4 @@
-"""Source samples -> joint targets for the follower: clock mapping, IK for pose samples, validation.
+"""Source samples -> logged input rows and joint targets: clock mapping, validation; the IK step of pose samples.
 
 Bad samples (NaN, wrong shape, non-orthonormal pose) are rejected, counted and logged, and the stream goes
 on. The first pose sample of an episode is solved to convergence without a step budget: getting from the
@@ -13,7 +13,7 @@ import logging
 import numpy as np
 
 from uttg_collect.pipeline.clocks import ClockMapper
-from uttg_collect.pipeline.episode_log import EpisodeLog, InputRow
+from uttg_collect.pipeline.episode_log import InputLog, InputRow
 from uttg_collect.sources.base import Sample
 
 logger = logging.getLogger(__name__)
@@ -53,34 +53,21 @@ class PoseSolver:
 
 
 class InputStage:
-    """Converts :class:`Sample` objects into ``(t, q)`` targets; one instance per pipeline, reset per episode.
+    """Converts :class:`Sample` objects into logged input rows with their joint targets; pose samples keep
+    their poses for the planner's :class:`PoseSolver` (on the wall clock that runs in the planner process,
+    where PlaCo holding the GIL cannot delay the servo). One instance per pipeline, reset per episode."""
 
-    ``process`` does everything (simulated clock). On the wall clock the pipeline calls ``prepare`` (clock
-    mapping, validation, logging) and leaves pose samples to the planner process, which runs the same
-    :class:`PoseSolver` there (PlaCo keeps the GIL while it solves).
-    """
-
-    def __init__(
-        self,
-        action_dim: int,
-        nominal_rate: float,
-        ik: object | None = None,
-        foreign_clock: bool = False,
-    ) -> None:
+    def __init__(self, action_dim: int, foreign_clock: bool = False) -> None:
         self.action_dim = action_dim
-        self.period = 1.0 / nominal_rate
-        self.solver = PoseSolver(ik, self.period) if ik is not None else None
         self.mapper = ClockMapper() if foreign_clock else None
-        self.log: EpisodeLog | None = None
+        self.log: InputLog | None = None
         self.rejected = 0
 
-    def reset(self, start_action: np.ndarray, log: EpisodeLog) -> None:
+    def reset(self, log: InputLog) -> None:
         self.log = log
         self.rejected = 0
         if self.mapper is not None:
             self.mapper.reset()
-        if self.solver is not None:
-            self.solver.reset(start_action)
 
     def prepare(self, sample: Sample) -> tuple[int, float, InputRow]:
         """Log the sample; joint samples get their target, pose samples are left for a solver.
@@ -102,18 +89,6 @@ class InputStage:
         except ValueError as err:
             self.reject(row, err)
         return index, t, row
-
-    def process(self, sample: Sample) -> tuple[int, float, np.ndarray | None]:
-        """``(log row, stamp on the pipeline clock, joint target or None when rejected)``."""
-        index, t, row = self.prepare(sample)
-        if row.reason is None and row.target is None:
-            try:
-                if self.solver is None:
-                    raise ValueError("pose sample, but the pipeline has no IK for this robot")
-                row.target, row.ik_pos_err_mm, row.ik_rot_err_deg = self.solver.solve(row.poses, row.gripper, t)
-            except ValueError as err:  # InvalidPoseError is a ValueError
-                self.reject(row, err)
-        return index, t, row.target
 
     def reject(self, row: InputRow, err: BaseException | str) -> None:
         row.reason = str(err)

@@ -13,9 +13,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uttg_collect.errors import UttgError
+from uttg_collect.pipeline.clocks import SimClock, WallClock
+from uttg_collect.pipeline.command_output import CommandOutput
+from uttg_collect.pipeline.command_pipeline import CommandPipeline
+from uttg_collect.pipeline.planner import Planner, PlannerSpec
+from uttg_collect.pipeline.planner_process import PlannerProcess
+from uttg_collect.pipeline.sim_driver import SimClockDriver
+from uttg_collect.pipeline.wall_driver import WallClockDriver
 from uttg_collect.provenance import software
 from uttg_collect.sources.base import Source, SourceContext
-from uttg_collect.trajectory.follower import Follower
 from uttg_collect.trajectory.limits import JointLimits
 
 logger = logging.getLogger(__name__)
@@ -83,7 +89,6 @@ class Rig:
         from uttg_collect.envs.rendering import RenderConfig
         from uttg_collect.kinematics import load_robot
         from uttg_collect.kinematics.fk import ForwardKinematics
-        from uttg_collect.methods import make_follower
         from uttg_collect.pipeline.input_stage import InputStage
 
         if config.output_rate <= 0 or config.fps <= 0:
@@ -106,18 +111,16 @@ class Rig:
         self.fk = ForwardKinematics(self.robot)
         self.source = source
         self.render_config = RenderConfig(width=config.width, height=config.height, geom_groups=config.geom_groups)
-        self._make_follower = make_follower
         self.groups = self.robot.actuator_groups  # each arm and gripper planned on its own
-        make_follower(config.method, self.planning_limits, source.nominal_rate, config.output_rate,
-                      groups=self.groups)  # fail early on a bad method spec
-        self.ik = None
-        if source.kind == "poses":
-            from uttg_collect.kinematics.ik import PoseIK
-
-            self.ik = PoseIK(self.robot, dt=1.0 / source.nominal_rate, posture_weight=config.ik_posture_weight)
-        self.input_stage = InputStage(self.robot.action_dim, source.nominal_rate, self.ik, source.foreign_clock)
+        groups = None if self.groups is None else tuple(tuple(int(j) for j in g) for g in self.groups)
+        self.planner_spec = PlannerSpec(
+            config.method, self.planning_limits, groups, source.nominal_rate, config.output_rate,
+            ik_robot=config.robot if source.kind == "poses" else None, ik_posture_weight=config.ik_posture_weight)
+        self._local_planner = Planner(self.planner_spec)  # fails early on a bad method spec
+        self.input_stage = InputStage(self.robot.action_dim, source.foreign_clock)
         self._opened = False
-        self._planner = None
+        self._planner: PlannerProcess | None = None
+        self._drivers: dict[str, SimClockDriver | WallClockDriver] = {}
 
     @property
     def cameras(self) -> tuple[str, ...]:
@@ -144,23 +147,31 @@ class Rig:
     def fk_action(self, action: np.ndarray) -> np.ndarray:
         return self.fk.from_action(action)
 
-    def planner_process(self):
+    def planner_process(self) -> PlannerProcess:
         """The session's planner process for the wall clock (started on first use, see ``planner_process``)."""
         if self._planner is None or not self._planner.alive:
-            from uttg_collect.pipeline.planner_process import PlannerProcess
-
             lookahead = max(1, int(round(self.config.command_lookahead_s * self.config.output_rate)))
-            ik = None
-            if self.ik is not None:
-                ik = {"robot": self.config.robot, "posture_weight": self.config.ik_posture_weight}
-            self._planner = PlannerProcess(self.config.method, self.planning_limits, self.groups,
-                                           self.source.nominal_rate, self.config.output_rate,
-                                           self.robot.action_dim, lookahead, ik=ik)
+            self._planner = PlannerProcess(self.planner_spec, lookahead)
+            self._drivers.pop("wall", None)
         return self._planner
 
-    def new_follower(self) -> Follower:
-        return self._make_follower(self.config.method, self.planning_limits, self.source.nominal_rate,
-                                   self.config.output_rate, groups=self.groups)
+    def driver(self, clock: SimClock | WallClock) -> SimClockDriver | WallClockDriver:
+        """The session's command pipeline on ``clock`` (one per clock kind, built on first use)."""
+        if clock.kind == "wall":
+            planner: Planner | PlannerProcess = self.planner_process()
+        else:
+            planner = self._local_planner
+        driver = self._drivers.get(clock.kind)
+        if driver is None or driver.clock is not clock:
+            output = CommandOutput(self.planning_limits, self.limits, 1.0 / self.config.output_rate)
+            pipeline = CommandPipeline(self.source, self.input_stage, planner, output, self.config.watchdog_s,
+                                       drop_stale=clock.kind == "wall")
+            if isinstance(clock, WallClock):
+                driver = WallClockDriver(pipeline, self.config.output_rate, clock)
+            else:
+                driver = SimClockDriver(pipeline, self.config.output_rate, clock)
+            self._drivers[clock.kind] = driver
+        return driver
 
     def describe(self) -> dict:
         lim = self.limits

@@ -108,17 +108,12 @@ class RecordingSession:
         self.clock = clock or make_clock(settings.clock)
         if not rig.source_opened:
             rig.open_source(self.clock.now)
-        if settings.clock == "wall":
-            rig.planner_process()  # its start-up (~1 s) happens before the first episode, not in it
+        rig.driver(self.clock)  # the planner process's start-up (~1 s) happens here, not in an episode
 
     def _run_one(self, spec: EpisodeSpec, sink: FrameSink | None, progress) -> EpisodeResult:
-        if self.settings.clock == "wall":
-            from uttg_collect.pipeline.live_loop import run_episode_live
+        from uttg_collect.pipeline.episode_loop import run_episode
 
-            return run_episode_live(self.rig, spec, sink, self.events, progress, self.clock)
-        from uttg_collect.pipeline.sim_loop import run_episode_sim
-
-        return run_episode_sim(self.rig, spec, sink, self.events, progress, self.clock)
+        return run_episode(self.rig, spec, sink, self.events, progress, self.clock)
 
     def run(self) -> SessionSummary:
         summary = self.summary = SessionSummary()

@@ -49,9 +49,9 @@ def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSett
     import uttg_collect.envs  # noqa: F401  (headless GL backend before MuJoCo is imported)
     from uttg_collect.pipeline.clocks import SimClock
     from uttg_collect.pipeline.episode import EpisodeSpec
+    from uttg_collect.pipeline.episode_loop import run_episode
     from uttg_collect.pipeline.episode_metrics import command_metrics
     from uttg_collect.pipeline.rig import Rig, RigConfig
-    from uttg_collect.pipeline.sim_loop import run_episode_sim
 
     rows = recorded_rows(record)
     nominal = record.rate("input_hz") or record.rate("input_measured_hz")
@@ -78,7 +78,7 @@ def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSett
         rig.open_source(clock.now)
         spec = EpisodeSpec(index=record.index, seed=seed if seed is not None else record.index,
                            time_limit_s=settings.time_limit_s, scene_poses=poses or None)
-        result = run_episode_sim(rig, spec, sink, clock=clock)
+        result = run_episode(rig, spec, sink, clock=clock)
         metrics = command_metrics(result.log, rig.limits, settings.rate_out, rig.robot.arm_indices)
     finally:
         rig.close()
