@@ -1,16 +1,22 @@
 """Live-mode servo timing: how far each output tick's command send lands from its ideal instant.
 
-    uv run python scripts/bench_live_jitter.py [--rate 200] [--seconds 20] [--camera] [--json out.json]
+    uv run python scripts/bench_live_jitter.py [--rate 200] [--seconds 20] [--camera] [--plugin] [--json out.json]
 
-Runs the wall-clock pipeline (servo thread, input thread, frame thread) with the scripted ALOHA operator
-(the env is simulated in lock-step with the wall clock) and reports the send lateness ``t_send - t_k``
-(p50/p99/max) and the period jitter ``|(t_send,k+1 - t_send,k) - T|``. Target: p99 <= 1 ms at 200 Hz on an
-idle machine. ``--camera`` also renders and encodes one 640x480 camera at 50 fps while it runs.
+Runs the wall-clock pipeline (servo thread, input thread, the planner process, frame thread) and reports the
+send lateness ``t_send - t_k`` (p50/p99/max) and the period jitter ``|(t_send,k+1 - t_send,k) - T|``.
+
+- default: ``uttg-record``'s loop with the scripted ALOHA operator (the env simulated in lock-step with the
+  wall clock); ``--camera`` also renders and encodes one 640x480 camera at 50 fps meanwhile;
+- ``--plugin``: LeRobot's own ``lerobot-teleoperate`` loop (``teleop_loop``, 30 fps) with the ``uttg``
+  teleoperator fed by a leader arm (the plugin tests' simulated leader: a ramp plus a 1 Hz sine, read at
+  50 Hz) driving a camera-less ``uttg_sim_aloha``; the servo ticks are those of the teleoperator's servo thread.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import logging
 import os
@@ -45,9 +51,15 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=20.0, help="measured time (scripted episodes, repeated)")
     parser.add_argument("--method", default="uttg-smooth")
     parser.add_argument("--camera", action="store_true", help="record one 640x480 camera at 50 fps meanwhile")
+    parser.add_argument("--plugin", action="store_true", help="lerobot-teleoperate's loop with the uttg teleoperator")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
+    load_before = os.getloadavg()
+    bare = baseline(args.rate)
+    if args.plugin:
+        late, send_times, measured = plugin_ticks(args.rate, args.seconds, args.method)
+        return report(args, late, send_times, measured, load_before, bare)
     cameras = ("top",) if args.camera else ()
     rig = Rig(RigConfig(robot="aloha", method=args.method, output_rate=args.rate, fps=50, cameras=cameras),
               ScriptedSource(25.0))
@@ -63,8 +75,6 @@ def main() -> int:
         sink = RecorderProcess(rig.env_name, cameras, rig.render_config, spec, nq=rig.env.model.nq)
     rig.planner_process()
     late, send_times, measured, episode = [], [], 0.0, 0
-    load_before = os.getloadavg()
-    bare = baseline(args.rate)
     try:
         while measured < args.seconds:
             length = min(12.0, args.seconds - measured)
@@ -81,10 +91,56 @@ def main() -> int:
         if sink is not None:
             sink.close()
         rig.close()
+    return report(args, late, send_times, measured, load_before, bare)
+
+
+def plugin_ticks(rate: float, seconds: float, method: str) -> tuple[list, list, float]:
+    """Lateness and send times of the uttg teleoperator's servo ticks under ``lerobot-teleoperate``'s loop."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the plugin tests' simulated leader arm
+    from lerobot.processor import make_default_processors
+    from lerobot.scripts.lerobot_teleoperate import teleop_loop
+
+    from tests.lerobot_plugin.config_plugin_test_leader import PluginTestLeaderConfig
+    from uttg_collect.lerobot_plugin import UttgSimAloha, UttgSimAlohaConfig
+    from uttg_collect.lerobot_plugin.config_uttg import UttgConfig
+    from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
+    from uttg_collect.lerobot_plugin.uttg import Uttg
+
+    calibration = Path(tempfile.mkdtemp())
+    robot = UttgSimAloha(UttgSimAlohaConfig(cameras={}, calibration_dir=calibration))
+    robot.connect()
+    rest = {f"{name}.pos": float(v) for name, v in zip(robot.action_keys, robot.home_action, strict=True)}
+    leader = PluginTestLeaderConfig(rest=rest, velocity=0.0, amplitude=0.2, calibration_dir=calibration)
+    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=leader), method=method, rate_out=rate,
+                             calibration_dir=calibration))
+    teleop.connect()
+    ticks: list[tuple[float, float]] = []
+    pipeline = teleop._session.clock.pipeline
+    command = pipeline.command
+
+    def timed(k: int, t: float, late: float | None = None):
+        ticks.append((t, 0.0 if late is None else late))
+        return command(k, t, late)
+
+    pipeline.command = timed
+    try:
+        teleop_action, robot_action, robot_observation = make_default_processors()
+        with contextlib.redirect_stdout(io.StringIO()):  # its per-iteration loop-time lines
+            teleop_loop(teleop, robot, robot.config.fps, teleop_action, robot_action, robot_observation,
+                        duration=seconds + 1.0)
+    finally:
+        teleop.disconnect()
+        robot.disconnect()
+    t, lateness = np.array(ticks[len(ticks) // (int(seconds) + 1):]).T  # the first second: connecting
+    return [lateness], [t + lateness], float(t[-1] - t[0])
+
+
+def report(args, late: list, send_times: list, measured: float, load_before, bare: dict) -> int:
     lateness_ms = 1e3 * np.concatenate(late)
     period_err_ms = 1e3 * np.abs(np.concatenate([np.diff(s) for s in send_times]) - 1.0 / args.rate)
     report = {
         "rate_hz": args.rate, "seconds": measured, "ticks": int(lateness_ms.size), "camera": bool(args.camera),
+        "loop": "lerobot-teleoperate + uttg teleoperator" if args.plugin else "uttg-record",
         "method": args.method, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "cpus": os.cpu_count(),
         "load_avg_before": load_before, "load_avg_after": os.getloadavg(),
         "lateness_ms": {"p50": float(np.percentile(lateness_ms, 50)), "p99": float(np.percentile(lateness_ms, 99)),
@@ -95,7 +151,7 @@ def main() -> int:
         "bare_loop_lateness_ms": bare,
     }
     lat, per = report["lateness_ms"], report["period_jitter_ms"]
-    print(f"{report['ticks']} ticks at {args.rate:g} Hz{' + camera' if args.camera else ''}: lateness p50 "
+    print(f"{report['loop']}: {report['ticks']} ticks at {args.rate:g} Hz{' + camera' if args.camera else ''}: lateness p50 "
           f"{lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.2f} ms; period jitter p99 "
           f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late (bare sleep loop on this machine: "
           f"p99 {bare['p99']:.3f} ms, max {bare['max']:.2f} ms; load {load_before[0]:.2f})")
