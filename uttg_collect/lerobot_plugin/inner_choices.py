@@ -59,7 +59,7 @@ class InnerTeleoperatorChoice:
 class InnerLeaderSourceConfig(LeaderSourceConfig):
     """The leader source with its inner teleoperator drawn from :class:`InnerTeleoperatorChoice`."""
 
-    teleop: InnerTeleoperatorChoice | None = None  # type: ignore[assignment]
+    teleop: InnerTeleoperatorChoice | None = None
 
     @classmethod
     def get_choice_name(cls, subcls: type) -> str:

@@ -62,7 +62,7 @@ class SimTeleopClock(_Episodes):
 
     def __init__(self, driver: SimClockDriver, link: SimLink, view: SceneView) -> None:
         super().__init__(driver.pipeline, view, link)
-        self.driver, self.link = driver, link
+        self.driver, self.sim_link = driver, link
 
     def now(self) -> float:
         """Pipeline time (simulated seconds of the current episode): the sources' clock."""
@@ -73,7 +73,7 @@ class SimTeleopClock(_Episodes):
 
     def command(self) -> np.ndarray:
         try:
-            snap = self.link.snapshot()
+            snap = self.sim_link.snapshot()
         except DeviceNotConnectedError as err:
             raise DeviceNotConnectedError(
                 f"the uttg teleoperator runs on the sim robot's clock, and that robot is not connected ({err})"

@@ -97,7 +97,7 @@ class CommandPipeline:
             elif self.feeding:
                 if row.target is not None:
                     self.planner.push(index, stamp, row.target, now)
-                else:
+                elif row.poses is not None:
                     self.planner.push_pose(index, stamp, row.poses, row.gripper, now)
         return len(samples)
 

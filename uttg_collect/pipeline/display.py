@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import logging
+from typing import Any
 
 from uttg_collect.pipeline.frames import Frame
 
@@ -22,7 +23,7 @@ class RerunDisplay:
     def add_frame(self, frame: Frame) -> None:
         from lerobot.utils.visualization_utils import log_rerun_data
 
-        observation = {f"{n}": float(v) for n, v in zip(self.names, frame.state, strict=True)}
+        observation: dict[str, Any] = {f"{n}": float(v) for n, v in zip(self.names, frame.state, strict=True)}
         observation.update(frame.images)
         action = {f"{n}": float(v) for n, v in zip(self.names, frame.action, strict=True)}
         log_rerun_data(observation=observation, action=action)

@@ -25,7 +25,7 @@ from uttg_collect.pipeline.frames import FrameSchedule, FrameSink
 from uttg_collect.pipeline.recorder_process import RecorderProcess
 from uttg_collect.pipeline.rig import Rig
 from uttg_collect.pipeline.scene_view import EnvSceneView, SnapshotSceneView
-from uttg_collect.pipeline.wall_driver import WallClockDriver
+from uttg_collect.pipeline.wall_driver import OnTick, WallClockDriver
 from uttg_collect.sources.base import EpisodeContext
 
 #: frames the render/record thread may lag behind the simulated clock before the loop waits for it
@@ -106,7 +106,7 @@ def run_episode(
         status = env.advance_to(t_next)
         if wall:
             view.publish(t_next, env.observe(render=False).qpos, env.object_state())
-        failure = source.failure() or (driver.failure() if wall else None) or _pipe_failure(pipe)
+        failure = source.failure() or driver.failure() or _pipe_failure(pipe)
         outcome = controller.step(t_next, q, source.finished(), failure, status.reason if status.done else None)
         if not controller.feeding:
             pipeline.feeding = False
@@ -116,13 +116,13 @@ def run_episode(
 
     started = time.perf_counter()
     pipe = _frame_pipe(rig, sink, on_frame, wall)
-    if wall:
+    if isinstance(driver, WallClockDriver):
         driver.clock.start()  # before the source drops what arrived meanwhile: later arrivals carry this epoch
     context = EpisodeContext(spec.index, spec.seed, view, scene)
     pipe_error: BaseException | None = None
     try:
         driver.start_episode(0.0, obs.qpos, log, context)
-        if wall:
+        if isinstance(driver, WallClockDriver):
             driver.planner.wait_first_ticks()  # the episode starts planned, not resting at its first ticks
             _run_wall(driver, on_tick, events or controller.events)
         else:
@@ -139,7 +139,7 @@ def run_episode(
         pipe_error = err
     follower_stats, late_results = pipeline.planner.end()
     pipeline.record(late_results, env.time)
-    if wall and driver.servo_error is not None:
+    if isinstance(driver, WallClockDriver) and driver.servo_error is not None:
         raise driver.servo_error
     if pipe_error is not None:
         raise pipe_error
@@ -154,7 +154,7 @@ def run_episode(
     )
 
 
-def _run_wall(driver: WallClockDriver, on_tick: Any, events: EpisodeEvents) -> None:
+def _run_wall(driver: WallClockDriver, on_tick: OnTick, events: EpisodeEvents) -> None:
     """Start the threads and wait for the servo; the calling thread only waits, so signals stay responsive."""
     from uttg_collect.pipeline.clocks import responsive_threads
 

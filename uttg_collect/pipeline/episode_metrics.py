@@ -51,7 +51,7 @@ def input_metrics(log: EpisodeLog) -> dict:
     stamps = np.array([r.stamp for r in log.inputs], dtype=float)
     arrivals = np.array([r.arrival for r in log.inputs], dtype=float)
     codes = np.array([log.push_status.get(i, -1) for i in range(len(log.inputs))])
-    out = {
+    out: dict[str, float | int] = {
         "samples": int(len(stamps)),
         "accepted": int(np.isin(codes, (0, 1)).sum()),
         "clipped": int((codes == 1).sum()),

@@ -15,11 +15,15 @@ import queue
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from uttg_collect.pipeline.frames import Frame, FrameRenderer, FrameSink
+
+if TYPE_CHECKING:
+    from uttg_collect.envs.rendering import RenderConfig
 
 logger = logging.getLogger(__name__)
 
@@ -40,7 +44,7 @@ class FramePipe:
         self,
         model: mujoco.MjModel,
         cameras: Sequence[str],
-        render_config: object | None,
+        render_config: RenderConfig | None,
         sink: FrameSink | None,
         on_frame=None,
         maxsize: int = 0,

@@ -8,9 +8,12 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from uttg_collect.envs.rendering import CameraRig, RenderConfig
 
 #: frames whose time is within this of an output tick belong to that tick (float rounding of n / fps)
 EPS = 1e-9
@@ -60,11 +63,11 @@ class FrameRenderer:
     The rig is created on first use so that its GL contexts belong to the thread that renders.
     """
 
-    def __init__(self, model: object, cameras: Sequence[str], config: object | None = None) -> None:
+    def __init__(self, model: Any, cameras: Sequence[str], config: RenderConfig | None = None) -> None:
         self.model = model
         self.cameras = tuple(cameras)
         self.config = config
-        self._rig = None
+        self._rig: CameraRig | None = None
 
     def render(self, data: object) -> dict[str, np.ndarray]:
         if not self.cameras:

@@ -12,6 +12,7 @@ import logging
 
 import numpy as np
 
+from uttg_collect.kinematics.ik import PoseIK
 from uttg_collect.pipeline.clocks import ClockMapper
 from uttg_collect.pipeline.episode_log import InputLog, InputRow
 from uttg_collect.sources.base import Sample
@@ -24,8 +25,8 @@ SETTLE_ITERATIONS = 200
 class PoseSolver:
     """One IK step per pose sample (see module docstring); the first sample of an episode settles fully."""
 
-    def __init__(self, ik: object, period: float) -> None:
-        self.ik = ik  # a kinematics.ik.PoseIK
+    def __init__(self, ik: PoseIK, period: float) -> None:
+        self.ik = ik
         self.period = period
         self._last_t: float | None = None
 

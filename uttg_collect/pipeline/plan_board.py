@@ -22,6 +22,7 @@ so it may only be used if the servo had not yet decided that tick from another p
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -43,8 +44,8 @@ def board_size() -> int:
 class PlanBoard:
     """Both sides of the board over one float64 buffer of :func:`board_size` bytes."""
 
-    def __init__(self, buffer) -> None:
-        self._values = np.ndarray((HEADER + 2 * CAPACITY,), dtype=np.float64, buffer=buffer)
+    def __init__(self, buffer: Any) -> None:
+        self._values: np.ndarray = np.ndarray((HEADER + 2 * CAPACITY,), dtype=np.float64, buffer=buffer)
         self._cache: dict[tuple[int, float], list] = {}
         self._taken: tuple[float, list] | None = None  # (version, plan) the servo continues
 

@@ -21,9 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uttg_collect.pipeline.input_stage import PoseSolver
 from uttg_collect.trajectory.follower import Follower
 from uttg_collect.trajectory.limits import JointLimits
-from uttg_collect.trajectory.piecewise import end_time, evaluate_state
+from uttg_collect.trajectory.piecewise import GroupedPlan, end_time, evaluate_state
 
 logger = logging.getLogger(__name__)
 
@@ -54,13 +55,11 @@ class PlannerSpec:
 
         return make_follower(self.method, self.limits, self.rate_in, self.rate_out, groups=self.groups)
 
-    def new_solver(self):
+    def new_solver(self) -> PoseSolver | None:
         if self.ik_robot is None:
             return None
         from uttg_collect.kinematics import load_robot
         from uttg_collect.kinematics.ik import PoseIK
-        from uttg_collect.pipeline.input_stage import PoseSolver
-
         ik = PoseIK(load_robot(self.ik_robot), dt=1.0 / self.rate_in, posture_weight=self.ik_posture_weight)
         return PoseSolver(ik, 1.0 / self.rate_in)
 
@@ -79,15 +78,15 @@ class Planner:
         self.follower: Follower | None = None
         self.counters = {"sample_errors": 0, "plan_errors": 0}
         self._results: list[PushResult] = []
-        self._finishing: tuple[object, float] | None = None  # (plan, rest time) after a failed re-plan
-        self._last_q = np.zeros(spec.limits.num_joints)
+        self._finishing: tuple[GroupedPlan, float] | None = None  # (plan, rest time) after a failed re-plan
+        self._last_q: np.ndarray = np.zeros(spec.limits.num_joints)
         spec.new_follower()  # a bad method spec fails here, before any episode
 
     def start(self, t0: float, q0: np.ndarray, wait_for_target: bool = False, epoch: float = 0.0) -> None:
         """A new episode at time ``t0`` from joints ``q0``; ``wait_for_target``: the robot's position is unknown
         (``q0`` only starts the IK), the follower starts at the first target. ``epoch``: unused (no wall clock
         here)."""
-        q0 = np.asarray(q0, dtype=float)
+        q0 = np.asarray(q0, dtype=np.float64)
         if self.solver is not None:
             self.solver.reset(q0)
         self.follower = None
@@ -107,12 +106,12 @@ class Planner:
 
     def _push(self, row: int, stamp: float, now: float, target: np.ndarray | None = None,
               poses: np.ndarray | None = None, gripper: np.ndarray | None = None) -> PushResult:
-        errors, reason, solved = (float("nan"), float("nan")), None, None
+        pos_err, rot_err, reason, solved = float("nan"), float("nan"), None, None
         try:
             if target is None:
-                if self.solver is None:
+                if self.solver is None or poses is None:
                     raise ValueError("pose sample, but the planner has no IK for this robot")
-                solved, *errors = self.solver.solve(poses, gripper, stamp)
+                solved, pos_err, rot_err = self.solver.solve(poses, gripper, stamp)
                 target = solved
             if self.follower is None:  # the robot's position is unknown: start where the operator is
                 self.follower = self.spec.new_follower()
@@ -123,7 +122,7 @@ class Planner:
         except SAMPLE_ERRORS as err:  # a bad pose (InvalidPoseError), target (InvalidTargetError), IK overflow
             self.counters["sample_errors"] += 1
             solved, status, reason = None, "invalid", f"{type(err).__name__}: {err}"
-        result = (row, status, solved, float(errors[0]), float(errors[1]), reason)
+        result = (row, status, solved, float(pos_err), float(rot_err), reason)
         self._results.append(result)
         return result
 

@@ -57,8 +57,9 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
     shm = shared_memory.SharedMemory(name=shm_name)
     board_shm = shared_memory.SharedMemory(name=board_name)
     width = spec.limits.num_joints
-    ring = _ring(shm, width)
-    board = PlanBoard(board_shm.buf)
+    ring: np.ndarray | None = _ring(shm, width)
+    board: PlanBoard | None = PlanBoard(board_shm.buf)
+    assert ring is not None and board is not None
     dt = 1.0 / spec.rate_out
     planner = Planner(spec)  # first use imports and builds: not in an episode
     active, epoch, k, version = False, 0.0, 0, None
@@ -108,6 +109,7 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
                         last_q = ring[(k - 1) % SLOTS, 1 : 1 + width].copy()
                         k = int(round(planner.restart_at_rest(err, k * dt, last_q, dt) / dt))
                         follower, version = planner.follower, None
+                        assert follower is not None
                         continue
                     slot = ring[k % SLOTS]
                     slot[1 : 1 + width], slot[1 + width : 1 + 2 * width], slot[1 + 2 * width :] = q, qd, qdd
@@ -123,9 +125,11 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
                 if planner.follower is None:  # it starts at this target: at a tick the servo has not reached
                     k = max(k, due() + lookahead)
                 if kind == "pose":
-                    planner.push_pose(*msg[1:], now=k * dt)
+                    _, row, stamp, poses, gripper = msg
+                    planner.push_pose(row, stamp, poses, gripper, now=k * dt)
                 else:
-                    planner.push(*msg[1:], now=k * dt)
+                    _, row, stamp, target = msg
+                    planner.push(row, stamp, target, now=k * dt)
                 for result in planner.results():
                     outbox.put(("push", *result))
             elif kind == "start":
@@ -227,7 +231,7 @@ class PlannerProcess:
     def results(self) -> list[tuple]:
         """``(row, status, target, ik pos err mm, ik rot err deg, reason)`` of the pushes handled since the
         last call (``target`` only for pose samples, ``reason`` only for invalid ones)."""
-        out = []
+        out: list[tuple] = []
         while True:
             try:
                 msg = self._outbox.get_nowait()
@@ -273,7 +277,7 @@ class PlannerProcess:
                 self._proc.join(timeout=2.0)
         finally:
             del self._ring
-            self.board = None
+            del self.board
             for shm in (self._shm, self._board_shm):
                 shm.close()
                 shm.unlink()

@@ -40,8 +40,8 @@ SLOTS = 4096
 
 def _slots_view(shm: shared_memory.SharedMemory, width: int) -> tuple[np.ndarray, np.ndarray]:
     """``(ring (SLOTS, width), progress (1,))``: snapshot slots and the child's next sequence number."""
-    ring = np.ndarray((SLOTS, width), dtype=np.float64, buffer=shm.buf)
-    progress = np.ndarray((1,), dtype=np.float64, buffer=shm.buf, offset=SLOTS * width * 8)
+    ring: np.ndarray = np.ndarray((SLOTS, width), dtype=np.float64, buffer=shm.buf)
+    progress: np.ndarray = np.ndarray((1,), dtype=np.float64, buffer=shm.buf, offset=SLOTS * width * 8)
     return ring, progress
 
 
@@ -137,7 +137,7 @@ def _child(env_name: str, cameras: Sequence[str], render_config, spec, resume: b
             except BaseException as err:  # noqa: BLE001 - reported; a write error ends the session upstream
                 outbox.put(("error", type(err).__name__, str(err)))
     finally:
-        ring = progress = None  # release the views before the segment is closed
+        ring = progress = None  # type: ignore[assignment]  # release the views before the segment is closed
         shm.close()
         renderer.close()
         env.close()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -16,7 +17,7 @@ import numpy as np
 class EnvSceneView:
     """Reads ``env`` (a ``MujocoTaskEnv``) directly; TCP poses from ``fk(action) -> (E, 4, 4)``."""
 
-    def __init__(self, env: object, fk: Callable[[np.ndarray], np.ndarray]) -> None:
+    def __init__(self, env: Any, fk: Callable[[np.ndarray], np.ndarray]) -> None:
         self._env = env
         self._fk = fk
 
@@ -41,8 +42,8 @@ class SnapshotSceneView:
         self._fk = fk
         self._lock = threading.Lock()
         self._t = 0.0
-        self._action = np.zeros(0)
-        self._objects = np.zeros(0)
+        self._action: np.ndarray = np.zeros(0)
+        self._objects: np.ndarray = np.zeros(0)
 
     def publish(self, t: float, measured_action: np.ndarray, object_state: np.ndarray) -> None:
         action, objects = np.array(measured_action, dtype=float), np.array(object_state, dtype=float)

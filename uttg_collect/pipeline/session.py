@@ -128,6 +128,7 @@ class RecordingSession:
                                scene_poses=self.rig.source.initial_scene(index))
             self.events.clear()
             total = int(math.ceil(self.settings.episode_time_s * fps - 1e-9))
+            bar: _Bar | _LogProgress
             if self.settings.progress and tty:
                 bar = _Bar(index, total, summary)
             else:

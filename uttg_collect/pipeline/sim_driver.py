@@ -71,6 +71,10 @@ class SimClockDriver:
         assert state is not None, "the simulated clock always starts from a known position"
         return self.pipeline.output.clip(state[0])
 
+    def failure(self) -> str | None:
+        """Nothing runs outside the caller's thread that could fail on its own."""
+        return None
+
     def run(self, on_tick: OnTick) -> None:
         while True:
             k, t, q = self.tick()

@@ -68,7 +68,7 @@ def _replay(config: ReplaySourceConfig) -> Source:
     if bool(config.path) == bool(config.repo_id):
         raise SourceConfigError("replay: give exactly one of --source.path FILE.npz or --source.repo_id NAME "
                                 "[--source.root DIR]")
-    episodes = load_npz(config.path) if config.path else load_lerobot(config.repo_id, config.root)
+    episodes = load_npz(config.path) if config.path else load_lerobot(str(config.repo_id), config.root)
     if config.episodes is not None:
         bad = [i for i in config.episodes if not 0 <= i < len(episodes)]
         if bad:
@@ -87,7 +87,7 @@ def _leader(config: LeaderSourceConfig, robot_name: str) -> Source:
                                 "--source.teleop.port=/dev/ttyACM0 --source.teleop.id=my_leader")
     if config.mapping == "joints":
         follower = load_robot(robot_name)
-        mapper = JointMapper(config.joint_map, follower.action_names, follower.home_action)
+        mapper: JointMapper | FkMapper = JointMapper(config.joint_map, follower.action_names, follower.home_action)
     elif config.mapping == "fk":
         if not config.leader_robot:
             raise SourceConfigError("leader: mapping=fk needs --source.leader_robot (a robot parameter file)")
