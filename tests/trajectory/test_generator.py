@@ -5,7 +5,8 @@ import pytest
 
 from tests.trajectory.streams import assert_feasible_and_c2, bounded_limits, drive
 from uttg_collect import metrics
-from uttg_collect.methods import UnknownMethodError, make_follower, parse_method
+from uttg_collect.method_spec import MethodSpec, ms
+from uttg_collect.methods import PRESETS, UnknownMethodError, make_follower, parse_method
 from uttg_collect.trajectory.follower import InvalidTargetError, PushStatus
 from uttg_collect.trajectory.limits import JointLimits
 
@@ -44,7 +45,7 @@ def test_output_follows_the_operator(method):
     assert result.latency < 0.15
     # rad, after lag compensation, on a 0.25 rad motion with 1 mrad noise; a constant-velocity predictor
     # overshoots at every reversal of a sinusoid, so predicted variants get a looser bound.
-    assert result.error < (0.012 if "kf" in parse_method(method)[0] else 0.005)
+    assert result.error < (0.012 if "kf" in parse_method(method).base else 0.005)
 
 
 def ramp(rate_in=30.0, t_end=4.0, v=0.5):
@@ -112,9 +113,11 @@ def test_stall_comes_to_rest_and_huge_jump_is_reached_within_limits(method):
 
 
 def test_method_names_and_parameters():
-    assert parse_method("uttg-rapid+kf:mu=0.3:horizon_ms=30") == ("uttg-rapid+kf", {"mu": "0.3", "horizon_ms": "30"})
-    base, params = parse_method("uttg-fast:mu=0.4")
-    assert base.startswith("uttg-") and params["mu"] == "0.4"
+    assert parse_method("uttg-rapid+kf:mu=0.3:horizon_ms=30") == MethodSpec(
+        "uttg-rapid+kf", generator={"mu": 0.3, "prediction_horizon": ms(30)})
+    fast = parse_method("uttg-fast:mu=0.4")
+    assert fast.base == "uttg-rapid+kf" and fast.generator["mu"] == 0.4
+    assert fast.generator["grid_latency"] == PRESETS["uttg-fast"].generator["grid_latency"]
     with pytest.raises(UnknownMethodError, match="choose from"):
         parse_method("spline")
     with pytest.raises(UnknownMethodError, match="key=value"):
