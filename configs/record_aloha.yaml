@@ -13,11 +13,12 @@ source:
     rotation_deg: 1.0
     timing_jitter_ms: 3.0
     pace_jitter: 0.15
-mode: smooth              # smooth | fast | precise | rapid
-predict: true             # Kalman predictor (the +kf methods)
-output_rate: 200.0        # joint command rate [Hz]
+generator:                # the trajectory generator (--generator.*)
+  mode: smooth            # smooth | fast | precise | rapid
+  predict: true           # Kalman predictor (the +kf methods)
+  rate_out: 200.0         # joint command (servo) rate [Hz]
+  watchdog_s: 0.5         # no input for this long: the command comes to rest [s]
 clock: auto               # sim for scripted/replay, wall for live sources
-watchdog_s: 0.5
 dataset:
   repo_id: local/uttg_aloha_transfer_cube
   num_episodes: 10

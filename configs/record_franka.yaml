@@ -11,9 +11,10 @@ source:
     rotation_deg: 1.0
     timing_jitter_ms: 3.0
     pace_jitter: 0.15
-mode: smooth
-predict: true
-output_rate: 200.0
+generator:                # the trajectory generator (--generator.*)
+  mode: smooth
+  predict: true
+  rate_out: 200.0
 dataset:
   repo_id: local/uttg_franka_pick_cube
   num_episodes: 10

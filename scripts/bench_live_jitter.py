@@ -28,6 +28,7 @@ from uttg_collect.pipeline.clocks import WallClock  # noqa: E402
 from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
 from uttg_collect.pipeline.live_loop import run_episode_live  # noqa: E402
 from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
+from uttg_collect.settings import GeneratorSettings  # noqa: E402
 from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
 
 
@@ -49,7 +50,8 @@ def main() -> int:
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     cameras = ("top",) if args.camera else ()
-    rig = Rig(RigConfig(robot="aloha", method=args.method, output_rate=args.rate, fps=50, cameras=cameras),
+    rig = Rig(RigConfig(robot="aloha", generator=GeneratorSettings(method=args.method, rate_out=args.rate), fps=50,
+                        cameras=cameras),
               ScriptedSource(25.0))
     clock = WallClock()
     rig.open_source(clock.now)

@@ -28,13 +28,15 @@ import uttg_collect.envs  # noqa: E402,F401  (headless GL before mujoco)
 from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
 from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
 from uttg_collect.pipeline.sim_loop import run_episode_sim  # noqa: E402
+from uttg_collect.settings import GeneratorSettings  # noqa: E402
 from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
 
 
 def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
     from tqdm import tqdm
 
-    rig = Rig(RigConfig(robot=robot, method=method, output_rate=output_rate, cameras=()), ScriptedSource(25.0))
+    rig = Rig(RigConfig(robot=robot, generator=GeneratorSettings(method=method, rate_out=output_rate), cameras=()),
+              ScriptedSource(25.0))
     rig.open_source(lambda: 0.0)
     results = []
     started = time.perf_counter()
@@ -56,7 +58,7 @@ def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, out
     from uttg_collect.pipeline.session import RecordingSession, SessionSettings
 
     tmp = Path(tempfile.mkdtemp(prefix="uttg_bench_"))
-    rig = Rig(RigConfig(robot="aloha", method=method, output_rate=output_rate, fps=50, cameras=("top",),
+    rig = Rig(RigConfig(robot="aloha", generator=GeneratorSettings(method=method, rate_out=output_rate), fps=50, cameras=("top",),
                         width=640, height=480), ScriptedSource(25.0))
     try:
         recorder = DatasetRecorder(DatasetSpec("local/bench", tmp / "ds", 50, "aloha", tuple(rig.robot.action_names),

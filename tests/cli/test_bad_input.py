@@ -60,7 +60,7 @@ RECORD_CASES = {
     "fps negative": (["--dataset.fps", "-5"], ["--dataset.fps"]),
     "episode time zero": (["--dataset.episode_time_s=0"], ["--dataset.episode_time_s", "> 0"]),
     "width zero": (["--sim.width=0"], ["--sim.width", "> 0"]),
-    "output rate nan": (["--output_rate", ".nan"], ["--output_rate"]),
+    "output rate nan": (["--generator.rate_out", ".nan"], ["generator.rate_out"]),
     "num episodes zero": (["--dataset.num_episodes", "0"], ["--dataset.num_episodes"]),
     "fps not a number": (["--dataset.fps=abc"], ["--dataset.fps", "abc"]),
     "unknown flag": (["--dataset.fpz", "3"], ["--dataset.fpz"]),
@@ -74,11 +74,14 @@ RECORD_CASES = {
     "unknown robot": (["--robot", "ur5"], ["--robot", "aloha", "franka"]),
     "garbage npz": (["--source.type", "replay", "--source.path", "{garbage}"], ["--source.path", ".npz"]),
     "npy not npz": (["--source.type", "replay", "--source.path", "{npy}"], ["--source.path", ".npz"]),
-    "bad mode": (["--mode", "turbo"], ["--mode"]),
+    "bad mode": (["--generator.mode", "turbo"], ["generator.mode"]),
     "bad clock": (["--clock", "fast"], ["--clock"]),
     "bad log level": (["--log_level", "LOUD"], ["--log_level"]),
     "bad port": (["--source.type", "pose_stream", "--source.port", "0"], ["--source.port"]),
-    "bad method parameter": (["--method", "uttg-rapid:mu=7"], ["mu"]),
+    "bad method parameter": (["--generator.method", "uttg-rapid:mu=7"], ["mu"]),
+    "two keys for one field": (["--generator.method", "uttg-rapid:grid_ms=30:grid_periods=1"],
+                               ["generator.method", "grid_ms", "grid_periods"]),
+    "unknown method key": (["--generator.method", "uttg-rapid:horizon=3"], ["horizon_ms", "accepts"]),
 }
 
 

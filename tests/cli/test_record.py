@@ -11,7 +11,9 @@ import pytest
 from tests.cli.recording import SMALL, record_until_signalled
 from tests.cli.recording import load_dataset as _load
 from uttg_collect.cli.record import main, parse_config
-from uttg_collect.cli.record_config import RecordConfig, method_for, resolve
+from uttg_collect.cli.record_config import RecordConfig, resolve
+from uttg_collect.methods import PRESETS, parse_method
+from uttg_collect.settings import GeneratorSettings, GeneratorSettingsError
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 REPO = Path(__file__).resolve().parents[2]
@@ -28,7 +30,7 @@ def test_no_argument_defaults() -> None:
 
 def test_presets_and_flags() -> None:
     cfg = parse_config(["--config", str(REPO / "configs/record_franka.yaml"), "--dataset.num_episodes", "2",
-                        "--source.noise.drift_mm", "0.5", "--mode", "precise", "--predict", "false"])
+                        "--source.noise.drift_mm", "0.5", "--generator.mode", "precise", "--generator.predict", "false"])
     res = resolve(cfg, live_source=False)
     assert cfg.robot == "franka" and res.fps == 30 and res.cameras == ["front", "wrist"]
     assert cfg.dataset.num_episodes == 2 and cfg.source.noise.drift_mm == 0.5
@@ -39,15 +41,23 @@ def test_presets_and_flags() -> None:
     assert replay.source.type == "replay" and replay.source.delay_ms == 40
 
 
+def method_for(mode: str, predict: bool) -> str:
+    return GeneratorSettings(mode=mode, predict=predict).method_spec()
+
+
 def test_modes_map_to_methods() -> None:
     assert [method_for(m, True) for m in ("smooth", "fast", "precise", "rapid")] == [
         "uttg-smooth", "uttg-fast", "uttg-precise+kf", "uttg-rapid+kf"]
     assert method_for("rapid", False) == "uttg-rapid"
     assert method_for("smooth", False).startswith("uttg-rapid") and "+kf" not in method_for("fast", False)
+    assert parse_method(method_for("smooth", False)) == PRESETS["uttg-smooth"].without_predictor()
+    assert GeneratorSettings(mode="fast", method="zoh").method_spec() == "zoh"  # a method overrides the mode
     from uttg_collect.cli.record_config import RecordConfigError
 
-    with pytest.raises(RecordConfigError, match="--mode"):
+    with pytest.raises(GeneratorSettingsError, match="generator.mode"):
         method_for("turbo", True)
+    with pytest.raises(GeneratorSettingsError, match="generator.rate_out"):
+        GeneratorSettings(rate_out=0)
     with pytest.raises(RecordConfigError, match="--dataset.root"):
         resolve(RecordConfig(resume=True), live_source=False)
 

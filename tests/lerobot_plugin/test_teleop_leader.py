@@ -17,6 +17,7 @@ from tests.lerobot_plugin.motion_bounds import assert_within_limits, record_comm
 from uttg_collect.lerobot_plugin import Uttg, UttgConfig
 from uttg_collect.lerobot_plugin.errors import KeyMismatchError
 from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
+from uttg_collect.settings import GeneratorSettings
 
 SO101_KEYS = ["shoulder_pan.pos", "shoulder_lift.pos", "elbow_flex.pos", "wrist_flex.pos", "wrist_roll.pos",
               "gripper.pos"]
@@ -25,7 +26,7 @@ SO101_KEYS = ["shoulder_pan.pos", "shoulder_lift.pos", "elbow_flex.pos", "wrist_
 def _teleop(tmp_path, registry, rest: dict[str, float], **leader) -> Uttg:
     inner = PluginTestLeaderConfig(rest=rest, calibration_dir=tmp_path / "leader", **leader)
     config = UttgConfig(source=InnerLeaderSourceConfig(teleop=inner, rate_hz=50.0), robot_model="aloha",
-                        calibration_dir=tmp_path / "uttg", watchdog_s=0.3)
+                        calibration_dir=tmp_path / "uttg", generator=GeneratorSettings(watchdog_s=0.3))
     return Uttg(config, registry=registry)
 
 
@@ -134,10 +135,10 @@ class _Cli:
 def test_cli_nests_a_lerobot_teleoperator_inside_uttg():
     cfg = draccus.parse(_Cli, args=["--teleop.type=uttg", "--teleop.source.type=leader",
                                     "--teleop.source.teleop.type=uttg_plugin_test_leader",
-                                    "--teleop.source.teleop.velocity=0.5", "--teleop.mode=precise",
-                                    "--teleop.rate_out=500"])
+                                    "--teleop.source.teleop.velocity=0.5", "--teleop.generator.mode=precise",
+                                    "--teleop.generator.rate_out=500"])
     assert isinstance(cfg.teleop, UttgConfig)
-    assert cfg.teleop.source.type == "leader" and cfg.teleop.mode == "precise" and cfg.teleop.rate_out == 500
+    assert cfg.teleop.source.type == "leader" and cfg.teleop.generator.mode == "precise" and cfg.teleop.generator.rate_out == 500
     assert isinstance(cfg.teleop.source.teleop, PluginTestLeaderConfig) and cfg.teleop.source.teleop.velocity == 0.5
 
 

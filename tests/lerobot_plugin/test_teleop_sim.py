@@ -23,6 +23,7 @@ from uttg_collect.lerobot_plugin import (
 from uttg_collect.lerobot_plugin.errors import SimRobotNotFoundError
 from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
 from uttg_collect.lerobot_plugin.registry import SimRobotRegistry
+from uttg_collect.settings import GeneratorSettings
 from uttg_collect.sources.configs import ScriptedSourceConfig
 
 
@@ -43,7 +44,8 @@ def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=
     """``frames`` LeRobot loop iterations; ``ticks`` (if given) receives every (time, command) of the servo."""
     registry = SimRobotRegistry()
     robot = robot_cls(config_cls(cameras={}, calibration_dir=tmp_path), registry=registry)
-    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path, method=method),
+    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path,
+                             generator=GeneratorSettings(method=method)),
                   registry=registry)
     assert list(teleop.action_features) == list(robot.action_features)
     teleop.connect()  # LeRobot connects the teleoperator first

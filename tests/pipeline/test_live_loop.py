@@ -17,6 +17,7 @@ from uttg_collect.pipeline.episode_end import EpisodeEvents
 from uttg_collect.pipeline.frames import ListSink
 from uttg_collect.pipeline.live_loop import run_episode_live
 from uttg_collect.pipeline.rig import Rig, RigConfig
+from uttg_collect.settings import GeneratorSettings
 
 HOME = load_robot("aloha").home_action
 
@@ -59,7 +60,7 @@ def test_a_stall_comes_to_rest_within_the_limits_is_counted_once_and_input_resum
     """No input: every plan ends at rest, so the command stops by itself (within the limits, well before the
     watchdog's timeout); the watchdog counts and logs the stall."""
     source = WaveSource(HOME, amplitude=0.3, duration_s=5.0, gap=(0.4, 1.3))
-    result, _ = _run(source, 1.8, watchdog_s=0.3)
+    result, _ = _run(source, 1.8, generator=GeneratorSettings(watchdog_s=0.3))
     assert result.counters["watchdog_stalls"] == 1
     t, q = result.log.commands()
     limits = load_robot("aloha").action_limits()

@@ -45,7 +45,7 @@ def recorded_dataset(tmp_path_factory) -> Path:
     demo = base / "demo.npz"
     _joint_demo(root, demo)
     _record(["--dataset.root", str(root), "--resume", "true", "--dataset.num_episodes", "1", "--source.type", "replay",
-             "--source.path", str(demo), "--source.rate_hz", "5", "--method", "zoh", *COMMON])
+             "--source.path", str(demo), "--source.rate_hz", "5", "--generator.method", "zoh", *COMMON])
     return root
 
 

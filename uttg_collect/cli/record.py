@@ -2,7 +2,7 @@
 
     uttg-record                                   # ALOHA transfer cube, scripted operator, 3 episodes
     uttg-record --config configs/record_franka.yaml --dataset.num_episodes 10
-    uttg-record --source.type replay --source.path recordings.npz --mode precise
+    uttg-record --source.type replay --source.path recordings.npz --generator.mode precise
     uttg-record --source.type pose_stream --source.port 5005 --clock wall
     uttg-record --resume true --dataset.root outputs/datasets/NAME
 
@@ -72,7 +72,7 @@ def parse_config(argv: list[str]):
         raise SystemExit(0)
     flag, config_path, args = record_args.split_config_arg(argv)
     config_text = record_args.read_config_file(flag, config_path) if config_path else ""
-    wants_leader = "leader" in " ".join(args) or "leader" in config_text
+    wants_leader = record_args.source_type(args, config_text) == "leader"
     wants_plugins = wants_leader or any("discover_packages_path" in a for a in args)
     if wants_leader:
         _register_teleoperators()
@@ -120,9 +120,9 @@ def record(cfg) -> int:
                 run.res = res = resolve(cfg)  # every flag checked before anything is built or written
                 if cfg.source.type == "replay" and getattr(cfg.source, "path", None):
                     check_npz("--source.path", cfg.source.path)
-                if cfg.method:  # a custom spec: its parameters planned once (modes and presets are known good)
+                if cfg.generator.explicit:  # a custom spec: planned once (modes and presets are known good)
                     _check_method(res.method, cfg.robot, getattr(cfg.source, "rate_hz", None) or 25.0,
-                                  cfg.output_rate)
+                                  cfg.generator.rate_out)
                 logger.info("uttg-record: %d episode(s) of %s from the %s source into %s; setting up the simulation",
                             cfg.dataset.num_episodes, res.env, cfg.source.type, res.root)
                 code = _record(cfg, res, events, run)
@@ -213,7 +213,6 @@ def _dataset_loads(repo_id: str, root: Path) -> bool:
 
 def _record(cfg, res, events, run: _Run) -> int | None:
     """Build, record; an exit code for an error, None when the summary is to be printed."""
-    from uttg_collect.cli.record_config import RecordConfigError
     from uttg_collect.dataset.errors import (
         DatasetError,
         DatasetExistsError,
@@ -229,20 +228,20 @@ def _record(cfg, res, events, run: _Run) -> int | None:
     from uttg_collect.pipeline.rig import Rig, RigConfig, RigError
     from uttg_collect.pipeline.session import RecordingSession, SessionSettings, make_clock
     from uttg_collect.pipeline.source_factory import build_source
+    from uttg_collect.settings import choose_clock
     from uttg_collect.sources.base import SourceError
 
     try:
         source = build_source(cfg.source, cfg.robot)
-        run.rig = rig = Rig(RigConfig(robot=cfg.robot, env=res.env, method=res.method, output_rate=cfg.output_rate,
+        run.rig = rig = Rig(RigConfig(robot=cfg.robot, env=res.env, generator=cfg.generator, ik=cfg.ik,
                                       fps=res.fps, cameras=tuple(res.cameras), width=res.width, height=res.height,
-                                      geom_groups=tuple(cfg.sim.geom_groups) if cfg.sim.geom_groups else None,
-                                      watchdog_s=cfg.watchdog_s, ik_posture_weight=cfg.ik_posture_weight), source)
-        if source.live and res.clock != "wall":
-            raise RecordConfigError(f"--source.type {cfg.source.type} is live input: it needs --clock wall (or auto)")
+                                      geom_groups=tuple(cfg.sim.geom_groups) if cfg.sim.geom_groups else None),
+                            source)
+        choose_clock(res.clock, source.live, has_sim=True, source_name=cfg.source.type)  # the built source's say
         settings = SessionSettings(
             num_episodes=cfg.dataset.num_episodes, episode_time_s=res.episode_time_s, seed=cfg.sim.seed,
             clock=res.clock, task=res.task, progress=cfg.progress, save_empty=cfg.dataset.save_empty,
-            labels={"mode": None if cfg.method else cfg.mode, "predict": None if cfg.method else cfg.predict,
+            labels={**cfg.generator.labels(),
                     "source": {"config": {"type": cfg.source.type, **_jsonable_config(cfg)["source"]}}},
         )
         clock = make_clock(res.clock)
@@ -274,7 +273,7 @@ def _record(cfg, res, events, run: _Run) -> int | None:
                                  **rig.describe()})
         logger.info("recording %d episode(s) of %s with %s (%s clock, %s in -> %g Hz out, %d fps) into %s",
                     cfg.dataset.num_episodes, res.env, source.name, res.clock, f"{source.nominal_rate:g} Hz",
-                    cfg.output_rate, res.fps, res.root)
+                    cfg.generator.rate_out, res.fps, res.root)
         run.listener = start_keyboard(events)
         run.session = RecordingSession(rig, settings, recorder, events, display, clock=clock)
         run.summary = run.session.run()

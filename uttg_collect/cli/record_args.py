@@ -228,6 +228,24 @@ def split_config_arg(argv: list[str]) -> tuple[str | None, str | None, list[str]
     return flag, path, rest
 
 
+def source_type(args: list[str], config_text: str = "") -> str:
+    """The ``--source.type`` draccus will choose: the last such flag, else the YAML's ``source.type``, else the
+    default (scripted). Known before parsing, so a leader's LeRobot teleoperators can be registered first."""
+    import yaml
+
+    chosen = None
+    for i, arg in enumerate(args):
+        name, eq, value = arg.partition("=")
+        if name == "--source.type":
+            chosen = value if eq else (args[i + 1] if i + 1 < len(args) else None)
+    if chosen is None and config_text:
+        data = yaml.safe_load(config_text) or {}
+        source = data.get("source") if isinstance(data, dict) else None
+        if isinstance(source, dict) and isinstance(source.get("type"), str):
+            chosen = source["type"]
+    return chosen or "scripted"
+
+
 def read_config_file(flag: str, path: str) -> str:
     """The file's text after checking it exists and is a YAML mapping (one-line errors otherwise)."""
     import yaml

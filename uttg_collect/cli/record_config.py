@@ -1,8 +1,10 @@
-"""``uttg-record``'s configuration: draccus dataclasses (LeRobot's convention), per-robot defaults, modes.
+"""``uttg-record``'s configuration: draccus dataclasses (LeRobot's convention), resolved against the robot.
 
 Every field is a flag (``--dataset.num_episodes 5``) and a YAML key (``--config configs/record_aloha.yaml``);
-flags override the file. Fields left at ``None`` (``null``) take the robot's default from :data:`ROBOT_DEFAULTS`;
-0 is never "default": a rate, size or duration of 0 or less is refused (:class:`RecordConfigError`).
+flags override the file. Fields left at ``None`` (``null``) take the ``defaults:`` block of the robot's parameter
+file (``configs/robots/<robot>.yaml``); 0 is never "default": a rate, size or duration of 0 or less is refused
+(:class:`RecordConfigError`). The generator's settings are ``--generator.*`` (:class:`GeneratorSettings`, shared
+with the LeRobot teleoperator), pose-input IK is ``--ik.*``.
 """
 
 from __future__ import annotations
@@ -14,17 +16,12 @@ from pathlib import Path
 
 from uttg_collect.cli.record_args import preload_teleop_config
 from uttg_collect.errors import ConfigError
+from uttg_collect.kinematics.ik_settings import IKSettings
+from uttg_collect.kinematics.robot_defaults import RobotDefaults, load_robot_defaults
+from uttg_collect.settings import GeneratorSettings, choose_clock
 
 preload_teleop_config()  # before sources.configs: its LeRobot import then skips torch (see record_args)
 from uttg_collect.sources.configs import ScriptedSourceConfig, SourceConfig  # noqa: E402
-
-ROBOT_DEFAULTS: dict[str, dict] = {
-    "aloha": {"fps": 50, "cameras": ["top"], "width": 640, "height": 480, "episode_time_s": 20.0,
-              "task": "Pick up the cube with the right arm and transfer it to the left arm."},
-    "franka": {"fps": 30, "cameras": ["front", "wrist"], "width": 320, "height": 240, "episode_time_s": 15.0,
-               "task": "Pick up the red cube and lift it."},
-}
-
 
 #: source types that read live input (they need the wall clock)
 LIVE_SOURCES = ("pose_stream", "leader")
@@ -65,11 +62,11 @@ class DatasetConfig:
 
 @dataclass
 class SimConfig:
-    #: cameras recorded as observation.images.<camera>; default ALOHA [top], Franka [front, wrist]
+    #: cameras recorded as observation.images.<camera>; default: the robot's (ALOHA [top], Franka [front, wrist])
     cameras: list[str] | None = None
-    #: camera image width [px]; default ALOHA 640, Franka 320
+    #: camera image width [px]; default: the robot's (ALOHA 640, Franka 320)
     width: int | None = None
-    #: camera image height [px]; default ALOHA 480, Franka 240
+    #: camera image height [px]; default: the robot's (ALOHA 480, Franka 240)
     height: int | None = None
     #: episode i of the dataset uses scene seed seed + i
     seed: int = 0
@@ -81,23 +78,15 @@ class SimConfig:
 class RecordConfig:
     #: robot with a simulation: aloha | franka
     robot: str = "aloha"
-    #: sim env; default ALOHA aloha_transfer_cube, Franka franka_pick_cube
+    #: sim env; default: the robot file's defaults.env (ALOHA aloha_transfer_cube, Franka franka_pick_cube)
     env: str | None = None
     source: SourceConfig = field(default_factory=ScriptedSourceConfig)
-    #: smooth | fast | precise | rapid (uttg-smooth, uttg-fast, uttg-precise+kf, uttg-rapid+kf)
-    mode: str = "smooth"
-    #: Kalman predictor on (the +kf variants) or off
-    predict: bool = True
-    #: any uttg_collect.methods spec (zoh, linear, ruckig, uttg-rapid:mu=0.3, ...); overrides mode/predict
-    method: str | None = None
-    #: joint command (servo) rate [Hz]
-    output_rate: float = 200.0
+    #: the trajectory generator: mode, predict, method, rate_out, watchdog_s
+    generator: GeneratorSettings = field(default_factory=GeneratorSettings)
     #: auto (wall for leader/pose_stream, sim otherwise) | sim | wall
     clock: str = "auto"
-    #: no input for this long: the command comes to rest (live) [s]
-    watchdog_s: float = 0.5
-    #: PlaCo posture weight for pose inputs (None = PlaCo IK's own default)
-    ik_posture_weight: float | None = 1e-4
+    #: pose inputs: PlaCo IK settings
+    ik: IKSettings = field(default_factory=IKSettings)
     dataset: DatasetConfig = field(default_factory=DatasetConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     #: repair an interrupted dataset at --dataset.root and add --dataset.num_episodes episodes to it
@@ -108,15 +97,6 @@ class RecordConfig:
     progress: bool = True
     #: DEBUG | INFO | WARNING | ERROR
     log_level: str = "INFO"
-
-
-def method_for(mode: str, predict: bool) -> str:
-    """The method spec of ``--mode`` with or without the predictor."""
-    from uttg_collect.methods import MODES, method_for_mode
-
-    if mode not in MODES:
-        raise RecordConfigError(f"--mode {mode!r} is not one of {', '.join(MODES)}")
-    return method_for_mode(mode, predict)
 
 
 @dataclass
@@ -156,8 +136,6 @@ def check_numbers(cfg: RecordConfig) -> None:
     _positive(ds.episode_time_s, "--dataset.episode_time_s", " [s]")
     _positive(sim.width, "--sim.width", " [px]")
     _positive(sim.height, "--sim.height", " [px]")
-    _positive(cfg.output_rate, "--output_rate", " [Hz]", nullable=False)
-    _positive(cfg.watchdog_s, "--watchdog_s", " [s]", nullable=False)
     _positive(getattr(src, "rate_hz", None), "--source.rate_hz", " [Hz]")
     for name in ("latency_ms", "delay_ms", "jitter_ms"):
         value = getattr(src, name, None)
@@ -166,22 +144,39 @@ def check_numbers(cfg: RecordConfig) -> None:
     port = getattr(src, "port", None)
     if port is not None and not (isinstance(port, int) and 1 <= port <= 65535):
         raise RecordConfigError(f"--source.port must be a UDP port 1..65535, got {port!r}")
-    if cfg.ik_posture_weight is not None and not (math.isfinite(cfg.ik_posture_weight) and cfg.ik_posture_weight >= 0):
-        raise RecordConfigError(f"--ik_posture_weight must be >= 0 (or null), got {cfg.ik_posture_weight!r}")
 
 
-def check_robot(cfg: RecordConfig) -> str:
-    """The env to simulate; refuses a robot without a simulation (naming the robots that have one)."""
-    from uttg_collect.pipeline.rig import DEFAULT_ENVS
+def check_robot(cfg: RecordConfig) -> tuple[str, RobotDefaults]:
+    """The env to simulate and the robot's defaults; refuses a robot without a simulation (naming the robots
+    that have one)."""
+    from uttg_collect.kinematics.errors import RobotConfigError
+    from uttg_collect.kinematics.robot_config import available_robots
 
-    env = cfg.env or DEFAULT_ENVS.get(cfg.robot)
+    def simulated() -> dict[str, str]:
+        found = {}
+        for name in available_robots():
+            try:
+                env = load_robot_defaults(name).env
+            except RobotConfigError:
+                continue
+            if env:
+                found[name] = env
+        return found
+
+    try:
+        defaults = load_robot_defaults(cfg.robot)
+    except RobotConfigError as err:
+        if Path(cfg.robot).expanduser().is_file():
+            raise RecordConfigError(f"--robot {cfg.robot}: {err}") from None
+        robots = ", ".join(sorted(simulated()))
+        raise RecordConfigError(f"--robot {cfg.robot!r} is not a known robot; robots with a simulation: {robots}") \
+            from None
+    env = cfg.env or defaults.env
     if env is None:
-        robots = ", ".join(sorted(DEFAULT_ENVS))
-        if not Path(cfg.robot).expanduser().is_file():
-            raise RecordConfigError(f"--robot {cfg.robot!r} is not a known robot; robots with a simulation: {robots}")
-        known = ", ".join(sorted(DEFAULT_ENVS.values()))
-        raise RecordConfigError(f"--robot {cfg.robot!r} has no default simulation; pass --env (one of {known})")
-    return env
+        known = ", ".join(sorted(set(simulated().values())))
+        raise RecordConfigError(f"--robot {cfg.robot!r} has no default simulation (no defaults.env in its file); "
+                                f"pass --env (one of {known})")
+    return env, defaults
 
 
 def resolve(cfg: RecordConfig, live_source: bool | None = None) -> Resolved:
@@ -189,16 +184,9 @@ def resolve(cfg: RecordConfig, live_source: bool | None = None) -> Resolved:
     if live_source is None:
         live_source = cfg.source.type in LIVE_SOURCES
     check_numbers(cfg)
-    env = check_robot(cfg)
-    defaults = ROBOT_DEFAULTS.get(cfg.robot, ROBOT_DEFAULTS["aloha"])
-    method = cfg.method or method_for(cfg.mode, cfg.predict)
-    clock = cfg.clock
-    if clock == "auto":
-        clock = "wall" if live_source else "sim"
-    if clock not in ("sim", "wall"):
-        raise RecordConfigError(f"--clock must be auto, sim or wall, got {cfg.clock!r}")
-    if live_source and clock == "sim":
-        raise RecordConfigError(f"--source.type {cfg.source.type} is live input: it needs --clock wall (or auto)")
+    env, defaults = check_robot(cfg)
+    method = cfg.generator.method_spec()
+    clock = choose_clock(cfg.clock, live_source, has_sim=True, source_name=cfg.source.type)
     ds = cfg.dataset
     repo_id = ds.repo_id or f"local/uttg_{env}"
     if ds.root:
@@ -210,12 +198,12 @@ def resolve(cfg: RecordConfig, live_source: bool | None = None) -> Resolved:
         raise RecordConfigError("--resume true needs --dataset.root (the dataset to continue)")
     else:
         root = Path("outputs") / "datasets" / f"{repo_id.split('/')[-1]}_{time.strftime('%Y%m%d_%H%M%S')}"
-    fps = ds.fps if ds.fps is not None else defaults["fps"]
-    time_s = ds.episode_time_s if ds.episode_time_s is not None else defaults["episode_time_s"]
+    fps = ds.fps if ds.fps is not None else defaults.fps
+    time_s = ds.episode_time_s if ds.episode_time_s is not None else defaults.episode_time_s
     return Resolved(
         robot=cfg.robot, env=env, method=method, clock=clock, fps=int(fps),
-        cameras=list(cfg.sim.cameras if cfg.sim.cameras is not None else defaults["cameras"]),
-        width=int(cfg.sim.width if cfg.sim.width is not None else defaults["width"]),
-        height=int(cfg.sim.height if cfg.sim.height is not None else defaults["height"]),
-        episode_time_s=float(time_s), task=ds.single_task or defaults["task"], repo_id=repo_id, root=root,
+        cameras=list(cfg.sim.cameras if cfg.sim.cameras is not None else defaults.cameras),
+        width=int(cfg.sim.width if cfg.sim.width is not None else defaults.width),
+        height=int(cfg.sim.height if cfg.sim.height is not None else defaults.height),
+        episode_time_s=float(time_s), task=ds.single_task or defaults.task, repo_id=repo_id, root=root,
     )

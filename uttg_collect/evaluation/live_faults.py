@@ -19,6 +19,7 @@ from uttg_collect.pipeline.clocks import WallClock
 from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec
 from uttg_collect.pipeline.live_loop import run_episode_live
 from uttg_collect.pipeline.rig import Rig, RigConfig
+from uttg_collect.settings import GeneratorSettings
 from uttg_collect.sources.base import EpisodeContext, Sample, Source
 
 
@@ -78,7 +79,7 @@ def run_with_faults(method: str, seconds: float, seed: int, faults: bool = True,
     """One live episode of :class:`FastOperator` with the planner frozen at random (``faults``); returns the
     result, the (closed) rig and the pauses."""
     clock = WallClock()
-    rig = Rig(RigConfig(robot=robot, method=method, cameras=(), watchdog_s=1.0), FastOperator(load_robot(robot)))
+    rig = Rig(RigConfig(robot=robot, generator=GeneratorSettings(method=method, watchdog_s=1.0), cameras=()), FastOperator(load_robot(robot)))
     rig.open_source(clock.now)
     stop, pauses = threading.Event(), []
     try:

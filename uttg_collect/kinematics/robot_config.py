@@ -30,6 +30,7 @@ from uttg_collect.kinematics.robot_config_types import (
     JointSpec,
     LimitValue,
 )
+from uttg_collect.kinematics.robot_defaults import RobotDefaults
 from uttg_collect.kinematics.urdf_info import UrdfInfo, kinematic_urdf_text
 from uttg_collect.trajectory.limits import JointLimits
 
@@ -40,6 +41,7 @@ __all__ = [
     "JointSpec",
     "LimitValue",
     "RobotConfig",
+    "RobotDefaults",
     "available_robots",
     "load_robot",
 ]
@@ -66,6 +68,8 @@ class RobotConfig:
     max_jerk_factor: float
     description: str
     urdf_info: UrdfInfo
+    #: what entry points use unless told otherwise (sim env, dataset fps, cameras, ...)
+    defaults: RobotDefaults = RobotDefaults()
 
     # ---- layout -------------------------------------------------------------------------------------
     @property

@@ -15,6 +15,7 @@ from uttg_collect.kinematics.errors import RobotConfigError, UrdfError
 from uttg_collect.kinematics.package_paths import resolve_uri
 from uttg_collect.kinematics.pose import pose_from_xyz_rpy
 from uttg_collect.kinematics.robot_config_types import ActionEntry, EndEffector, GripperSpec, JointSpec, LimitValue
+from uttg_collect.kinematics.robot_defaults import parse_defaults
 from uttg_collect.kinematics.urdf_info import UrdfInfo, read_urdf
 
 log = logging.getLogger(__name__)
@@ -22,7 +23,7 @@ log = logging.getLogger(__name__)
 PACKAGED_CONFIGS = Path(__file__).resolve().parent.parent / "robots" / "configs"
 TOP_LEVEL_KEYS = {
     "name", "description", "urdf", "base_frame", "max_vel_factor", "max_acc_factor", "max_jerk_factor",
-    "joints", "grippers", "action", "end_effectors", "home", "passive",
+    "joints", "grippers", "action", "end_effectors", "home", "passive", "defaults",
 }
 REQUIRED_KEYS = ("name", "urdf", "joints", "action", "end_effectors", "home")
 TOL = 1e-9
@@ -307,6 +308,7 @@ def parse_robot_file(path: Path) -> dict[str, Any]:
         home_action=_parse_home(r, data["home"], action, joints),
         passive=_parse_passive(r, data.get("passive"), joints, action, grippers),
         description=str(data.get("description", "")),
+        defaults=parse_defaults(data.get("defaults"), path),
         urdf_info=urdf,
         **factors,
     )

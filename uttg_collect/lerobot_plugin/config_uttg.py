@@ -7,8 +7,9 @@ The inner source is ``uttg-record``'s ``--source`` choice, one level down:
     --teleop.source.type=replay --teleop.source.repo_id=local/demo --teleop.source.root=DIR
     --teleop.source.type=pose_stream --teleop.source.port=5005
 
-``--teleop.mode`` / ``--teleop.predict`` / ``--teleop.method`` pick the trajectory generator exactly as in
-``uttg-record``; ``--teleop.rate_out`` is the generator's output (servo) rate.
+``--teleop.generator.mode`` / ``.predict`` / ``.method`` / ``.rate_out`` / ``.watchdog_s`` are ``uttg-record``'s
+``--generator.*`` (the same :class:`~uttg_collect.settings.GeneratorSettings`); ``--teleop.ik.posture_weight``
+is its ``--ik.posture_weight``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,9 @@ from dataclasses import dataclass, field
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
+from uttg_collect.kinematics.ik_settings import IKSettings
 from uttg_collect.lerobot_plugin.inner_choices import TeleopSourceChoice
+from uttg_collect.settings import GeneratorSettings
 from uttg_collect.sources.configs import ScriptedSourceConfig
 
 
@@ -27,14 +30,8 @@ class UttgConfig(TeleoperatorConfig):
     #: the operator input: leader | scripted | replay | pose_stream (fields as uttg-record's --source.*);
     #: a ``SourceConfig`` (the annotation is the choice view that keeps draccus from nesting uttg in uttg)
     source: TeleopSourceChoice = field(default_factory=ScriptedSourceConfig)  # type: ignore[assignment]
-    #: smooth | fast | precise | rapid (uttg-smooth, uttg-fast, uttg-precise+kf, uttg-rapid+kf)
-    mode: str = "smooth"
-    #: Kalman predictor on (the +kf variants) or off
-    predict: bool = True
-    #: any uttg_collect.methods spec (zoh, linear, ruckig, uttg-rapid:mu=0.3, ...); overrides mode/predict
-    method: str | None = None
-    #: trajectory generator output (servo) rate [Hz]
-    rate_out: float = 200.0
+    #: the trajectory generator: mode, predict, method, rate_out, watchdog_s (as uttg-record's --generator.*)
+    generator: GeneratorSettings = field(default_factory=GeneratorSettings)
     #: id of the uttg sim robot to link to (its --robot.id); unset matches a sim robot without id
     sim_robot_id: str | None = None
     #: kinematic model for limits/IK: aloha, franka or a parameter file (uttg-config generate);
@@ -47,9 +44,7 @@ class UttgConfig(TeleoperatorConfig):
     units: str = "si"
     #: auto (sim with a uttg sim robot and scripted/replay input, wall otherwise) | sim | wall
     clock: str = "auto"
-    #: no input for this long: the command comes to rest until input resumes [s]
-    watchdog_s: float = 0.5
     #: get_action() waits this long for the first input when the robot's position is unknown [s]
     first_input_timeout_s: float = 5.0
-    #: PlaCo posture weight for pose inputs (None = PlaCo IK's own default)
-    ik_posture_weight: float | None = 1e-4
+    #: pose inputs: PlaCo IK settings
+    ik: IKSettings = field(default_factory=IKSettings)

@@ -26,9 +26,6 @@ from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
 
 logger = logging.getLogger(__name__)
 
-CLOCKS = ("auto", "sim", "wall")
-
-
 def resolve_model(config: UttgConfig, link: SimLink | None) -> str:
     """The kinematic model: ``--teleop.robot_model`` or the linked sim robot's (they must agree)."""
     if link is not None:
@@ -47,27 +44,14 @@ def resolve_model(config: UttgConfig, link: SimLink | None) -> str:
 
 
 def method_spec(config: UttgConfig) -> str:
-    from uttg_collect.methods import MODES, method_for_mode
-
-    if config.method:
-        return config.method
-    if config.mode not in MODES:
-        raise PluginConfigError(f"--teleop.mode={config.mode!r} is not one of {', '.join(MODES)}")
-    return method_for_mode(config.mode, config.predict)
+    return config.generator.method_spec()
 
 
 def choose_clock(config: UttgConfig, link: SimLink | None, source: Source) -> str:
-    if config.clock not in CLOCKS:
-        raise PluginConfigError(f"--teleop.clock must be one of {', '.join(CLOCKS)}, got {config.clock!r}")
-    if config.clock == "sim" or (config.clock == "auto" and link is not None and not source.live):
-        if link is None:
-            raise PluginConfigError("--teleop.clock=sim needs a uttg sim robot (--robot.type=uttg_sim_aloha|"
-                                    "uttg_sim_franka); use --teleop.clock=wall with other robots")
-        if source.live:
-            raise PluginConfigError(f"--teleop.source.type={source.name} is live input: it needs --teleop.clock=wall "
-                                    "(or auto)")
-        return "sim"
-    return "wall"
+    from uttg_collect.settings import choose_clock as choose
+
+    return choose(config.clock, source.live, link is not None, flag="--teleop.clock",
+                  source_flag="--teleop.source.type", source_name=source.name)
 
 
 @dataclass
@@ -107,8 +91,6 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     if not isinstance(config.source, SourceConfig):
         raise PluginConfigError(f"--teleop.source.type must be one of {sorted(SourceConfig.get_known_choices())}, "
                                 f"got {type(config.source).__name__}")
-    if config.rate_out <= 0 or config.watchdog_s <= 0:
-        raise PluginConfigError("--teleop.rate_out and --teleop.watchdog_s must be > 0")
     link = registry.find(config.sim_robot_id)
     if config.source.type == "scripted":
         link = registry.require(config.sim_robot_id, "--teleop.source.type=scripted (it watches the simulated scene)")
@@ -118,7 +100,7 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     scales = unit_scales(robot.action_dim, robot.gripper_indices, config.units)
     if link is not None and config.units != "si":
         raise PluginConfigError(f"uttg sim robots take SI units: drop --teleop.units={config.units}")
-    method = method_spec(config)
+    method, rate_out = method_spec(config), config.generator.rate_out
     source_config, inner = config.source, None
     if isinstance(source_config, LeaderSourceConfig):
         source_config, inner = _prepare_leader(source_config, robot.action_names, keys, scales)
@@ -128,9 +110,9 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     clock = choose_clock(config, link, source)
     limits = planning_limits(robot.action_limits(), robot.gripper_indices, 1.0)
     try:
-        make_follower(method, limits, source.nominal_rate, config.rate_out, groups=robot.actuator_groups)
+        make_follower(method, limits, source.nominal_rate, rate_out, groups=robot.actuator_groups)
     except (UnknownMethodError, ValueError) as err:
-        raise PluginConfigError(f"--teleop.method/--teleop.mode: {err}") from err
+        raise PluginConfigError(f"--teleop.generator.method/--teleop.generator.mode: {err}") from err
 
     home = np.asarray(link.home_action if link is not None else robot.home_action, dtype=float)
     fk = _lazy_fk(robot)
@@ -139,22 +121,22 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     if source.kind == "poses":
         from uttg_collect.kinematics.ik import PoseIK
 
-        ik = PoseIK(robot, dt=1.0 / source.nominal_rate, posture_weight=config.ik_posture_weight)
+        ik = PoseIK(robot, dt=1.0 / source.nominal_rate, posture_weight=config.ik.posture_weight)
     stage = InputStage(robot.action_dim, source.nominal_rate, ik, source.foreign_clock)
     lower, upper = robot.action_limits().lower, robot.action_limits().upper
     pipeline = CommandPipeline(
         source, stage,
-        lambda: make_follower(method, limits, source.nominal_rate, config.rate_out, groups=robot.actuator_groups),
-        lower, upper, home, config.watchdog_s,
+        lambda: make_follower(method, limits, source.nominal_rate, rate_out, groups=robot.actuator_groups),
+        lower, upper, home, config.generator.watchdog_s,
     )
     if clock == "sim":
         from uttg_collect.lerobot_plugin.sim_driver import SimClockDriver
 
-        driver: Any = SimClockDriver(pipeline, link, view, config.rate_out)  # type: ignore[arg-type]
+        driver: Any = SimClockDriver(pipeline, link, view, rate_out)  # type: ignore[arg-type]
     else:
         from uttg_collect.lerobot_plugin.live_driver import WallClockDriver
 
-        driver = WallClockDriver(pipeline, config.rate_out, view, link, config.first_input_timeout_s)
+        driver = WallClockDriver(pipeline, rate_out, view, link, config.first_input_timeout_s)
 
     context = SourceContext(
         action_names=tuple(robot.action_names), home_action=home, num_end_effectors=len(robot.end_effectors),
@@ -173,7 +155,7 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
             link.set_scene_provider(None)
         raise
     logger.info("uttg teleoperator: %s source (%g Hz) -> %s at %g Hz on the %s clock, robot model %s%s",
-                source.name, source.nominal_rate, method, config.rate_out, clock, model,
+                source.name, source.nominal_rate, method, rate_out, clock, model,
                 f", linked to sim robot {link.env_name}" if link is not None else "")
     return TeleopSession(keys=keys, source=source, pipeline=pipeline, driver=driver, link=link, method=method,
                          scales=scales)

@@ -13,15 +13,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uttg_collect.errors import UttgError
+from uttg_collect.kinematics.ik_settings import IKSettings
 from uttg_collect.provenance import software
+from uttg_collect.settings.generator import GeneratorSettings
 from uttg_collect.sources.base import Source, SourceContext
 from uttg_collect.trajectory.follower import Follower
 from uttg_collect.trajectory.limits import JointLimits
 
 logger = logging.getLogger(__name__)
-
-#: robot name -> its default sim env
-DEFAULT_ENVS = {"aloha": "aloha_transfer_cube", "franka": "franka_pick_cube"}
 
 
 class RigError(UttgError, ValueError):
@@ -31,33 +30,49 @@ class RigError(UttgError, ValueError):
 @dataclass
 class RigConfig:
     robot: str = "aloha"
-    env: str | None = None  # default: DEFAULT_ENVS[robot]
-    method: str = "uttg-smooth"
-    output_rate: float = 200.0
+    env: str | None = None  # default: the robot file's defaults.env
+    #: the generator (mode/method, rate_out, watchdog_s), as the user gave it
+    generator: GeneratorSettings = field(default_factory=GeneratorSettings)
     fps: float = 50.0
     cameras: Sequence[str] = ("top",)
     width: int = 640
     height: int = 480
     geom_groups: tuple[int, ...] | None = None
-    watchdog_s: float = 0.5
     tail_s: float = 0.5
     #: wall clock: how far ahead of each tick its command is computed (absorbs slow plans) [s]
     command_lookahead_s: float = 0.02
-    #: PlaCo posture-task weight toward home for pose inputs: keeps a 6-DoF wrist from flipping its roll
-    #: joints by ~pi when the path crosses the wrist singularity (costs < 1 mm of pose error near home)
-    ik_posture_weight: float | None = 1e-4
+    #: pose inputs: PlaCo IK (posture weight)
+    ik: IKSettings = field(default_factory=IKSettings)
     #: normalized gripper range the planner may overshoot by (the sim clips into 0..1, see planning_limits)
     gripper_margin: float = 1.0
     extra: dict = field(default_factory=dict)
 
     @property
+    def method(self) -> str:
+        return self.generator.method_spec()
+
+    @property
+    def output_rate(self) -> float:  # the loops' name until they read generator.rate_out
+        return self.generator.rate_out
+
+    @property
+    def watchdog_s(self) -> float:
+        return self.generator.watchdog_s
+
+    @property
+    def ik_posture_weight(self) -> float | None:
+        return self.ik.posture_weight
+
+    @property
     def env_name(self) -> str:
         if self.env:
             return self.env
-        if self.robot not in DEFAULT_ENVS:
-            known = sorted(DEFAULT_ENVS.values())
-            raise RigError(f"robot {self.robot!r} has no default env; pass --env (one of {known})")
-        return DEFAULT_ENVS[self.robot]
+        from uttg_collect.kinematics.robot_defaults import load_robot_defaults
+
+        env = load_robot_defaults(self.robot).env
+        if env is None:
+            raise RigError(f"robot {self.robot!r} has no default env (no defaults.env in its file); pass --env")
+        return env
 
 
 def planning_limits(limits: JointLimits, gripper_indices: Sequence[int], margin: float) -> JointLimits:

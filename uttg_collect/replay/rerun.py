@@ -47,11 +47,13 @@ def _source_finished(record: EpisodeRecord) -> bool:
 def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSettings, sink: FrameSink) -> RerunResult:
     """Run ``record``'s input through ``settings.method`` (see module docstring); frames go to ``sink``."""
     import uttg_collect.envs  # noqa: F401  (headless GL backend before MuJoCo is imported)
+    from uttg_collect.kinematics.ik_settings import IKSettings
     from uttg_collect.pipeline.clocks import SimClock
     from uttg_collect.pipeline.episode import EpisodeSpec
     from uttg_collect.pipeline.episode_metrics import command_metrics
     from uttg_collect.pipeline.rig import Rig, RigConfig
     from uttg_collect.pipeline.sim_loop import run_episode_sim
+    from uttg_collect.settings import GeneratorSettings
 
     rows = recorded_rows(record)
     nominal = record.rate("input_hz") or record.rate("input_measured_hz")
@@ -64,12 +66,16 @@ def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSett
     source = RecordedInputSource(rows, nominal, finishes=_source_finished(record), scene_poses=poses or None)
     defaults = RigConfig()
     sim = session_config.get("sim") or {}
+    generator = session_config.get("generator") or session_config  # recorded before --generator.*: flat keys
+    ik = session_config.get("ik") or {"posture_weight": session_config.get("ik_posture_weight",
+                                                                         defaults.ik.posture_weight)}
     config = RigConfig(
-        robot=record.robot or defaults.robot, env=record.env, method=settings.method, output_rate=settings.rate_out,
+        robot=record.robot or defaults.robot, env=record.env,
+        generator=GeneratorSettings(method=settings.method, rate_out=settings.rate_out,
+                                    watchdog_s=float(generator.get("watchdog_s", defaults.watchdog_s))),
         fps=settings.fps, cameras=settings.cameras, width=settings.width, height=settings.height,
         geom_groups=tuple(sim["geom_groups"]) if sim.get("geom_groups") else None,
-        watchdog_s=float(session_config.get("watchdog_s", defaults.watchdog_s)),
-        ik_posture_weight=session_config.get("ik_posture_weight", defaults.ik_posture_weight),
+        ik=IKSettings(posture_weight=ik.get("posture_weight", defaults.ik.posture_weight)),
         gripper_margin=float(record.meta.get("gripper_margin", defaults.gripper_margin)),
     )
     rig = Rig(config, source)

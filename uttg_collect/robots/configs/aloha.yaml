@@ -204,3 +204,13 @@ home:
   right_wrist_angle: -0.3
   right_wrist_rotate: 0.0
   right_gripper: 0.1
+
+# What uttg-record, the LeRobot sim robot, uttg-replay and uttg-evaluate use unless told otherwise.
+defaults:
+  env: aloha_transfer_cube      # simulated env (omit for a robot without a simulation)
+  fps: 50                       # dataset frames per second (lerobot/aloha_sim_* datasets: 50)
+  cameras: [top]                # observation.images.<camera>
+  width: 640                    # camera image size [px]
+  height: 480
+  episode_time_s: 20.0          # episode length cap [s]
+  task: Pick up the cube with the right arm and transfer it to the left arm.

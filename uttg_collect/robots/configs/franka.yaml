@@ -129,3 +129,13 @@ home:
   joint6: 1.570796
   joint7: 0.785398
   gripper: 1.0
+
+# What uttg-record, the LeRobot sim robot, uttg-replay and uttg-evaluate use unless told otherwise.
+defaults:
+  env: franka_pick_cube         # simulated env (omit for a robot without a simulation)
+  fps: 30                       # dataset frames per second
+  cameras: [front, wrist]       # observation.images.<camera>
+  width: 320                    # camera image size [px]
+  height: 240
+  episode_time_s: 15.0          # episode length cap [s]
+  task: Pick up the red cube and lift it.
