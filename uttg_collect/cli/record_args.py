@@ -289,6 +289,13 @@ def _source_owners(args: list[str]) -> dict[str, list[str]]:
 
 def draccus_message(err: BaseException, args: list[str] | None = None) -> str:
     """One line from a draccus / argparse error, naming the flag (and YAML key) it is about."""
+    cause = err
+    while cause is not None:  # a settings class's own check (__post_init__), wrapped by draccus: its message
+        if isinstance(cause, ConfigError):
+            message = " ".join(str(cause).split())
+            flag = re.match(r"(generator|ik)\.\w+", message)
+            return f"--{message}" if flag else message
+        cause = cause.__cause__ or cause.__context__
     text = " ".join(str(err).split())
     if text.startswith("`") and "`:" in text:  # "`dataset.fps`: Couldn't parse 'abc' into an int"
         key, _, rest = text[1:].partition("`:")

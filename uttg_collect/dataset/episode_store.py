@@ -12,7 +12,7 @@ Layout of a dataset root (LeRobot v3 files untouched; ours under ``meta/uttg/``)
     meta/uttg/episodes/episode_000007.json    per-episode metadata (keys below)
     meta/uttg/episodes/episode_000007.npz     raw time-stamped operator input and the command stream
 
-``episode_NNNNNN.json`` keys: ``schema`` ("uttg_collect.episode/1"), ``episode_index``, ``task``, ``robot``,
+``episode_NNNNNN.json`` (:class:`~uttg_collect.dataset.episode_meta.EpisodeMeta`) keys: ``schema`` ("uttg_collect.episode/1"), ``episode_index``, ``task``, ``robot``,
 ``env``, ``mode``, ``predict``, ``method`` (the ``uttg_collect.methods`` spec), ``clock`` ("sim"/"wall"),
 ``rates`` {input_hz (nominal), input_measured_hz, output_hz, dataset_fps}, ``limits`` {names, lower, upper,
 velocity, acceleration, jerk} (the robot's, before the gripper planning margin), ``gripper_margin``,
@@ -52,7 +52,9 @@ from typing import Any
 
 import numpy as np
 
-SCHEMA = "uttg_collect.episode/1"
+from uttg_collect.dataset.episode_meta import SCHEMA_NAME, VERSION, EpisodeMeta
+
+SCHEMA = f"{SCHEMA_NAME}/{VERSION}"
 UTTG_DIR = Path("meta") / "uttg"
 
 
@@ -108,13 +110,15 @@ def read_json(path: Path) -> dict:
     return json.loads(Path(path).read_text(encoding="utf-8"))
 
 
-def write_episode_record(root: Path, index: int, meta: dict, arrays: dict[str, np.ndarray]) -> None:
+def write_episode_record(root: Path, index: int, meta: EpisodeMeta | dict, arrays: dict[str, np.ndarray]) -> None:
     """Store episode ``index``'s metadata and arrays (see module docstring)."""
     json_path, npz_path = episode_paths(root, index)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
     write_atomic(npz_path, buffer.getvalue())
-    write_json(json_path, {"schema": SCHEMA, "episode_index": index, **meta})
+    typed = meta if isinstance(meta, EpisodeMeta) else EpisodeMeta.from_json(meta)
+    typed.episode_index = index
+    write_json(json_path, typed.to_json())
 
 
 @dataclass
@@ -129,7 +133,7 @@ def load_episode_record(root: Path, index: int) -> EpisodeRecord:
     json_path, npz_path = episode_paths(root, index)
     if not json_path.is_file():
         raise FileNotFoundError(f"{json_path} does not exist: episode {index} has no UTTG record in {root}")
-    meta = read_json(json_path)
+    meta = EpisodeMeta.from_json(read_json(json_path)).to_json()
     with np.load(npz_path, allow_pickle=False) as npz:
         arrays = {key: npz[key] for key in npz.files}
     return EpisodeRecord(index=index, meta=meta, arrays=arrays)

@@ -17,6 +17,7 @@ import yaml
 
 from uttg_collect.kinematics.errors import RobotConfigError, UrdfFrameError
 from uttg_collect.kinematics.package_paths import package_reference
+from uttg_collect.kinematics.robot_defaults import RobotDefaults
 from uttg_collect.kinematics.urdf_info import UrdfInfo, UrdfJoint, read_urdf
 
 ACC_PER_VEL = 5.0
@@ -42,6 +43,8 @@ SECTION_COMMENTS = {
     "end_effectors": "IK targets: a URDF frame plus a TCP offset (xyz in m, rpy in rad) in that frame.",
     "home": "Home configuration, per action name (grippers normalized).",
     "passive": "Movable joints that are not in the action: held at these positions.",
+    "defaults": "What uttg-record, the LeRobot plugin, uttg-replay and uttg-evaluate use unless told otherwise\n"
+                "(add env: NAME once the robot has a simulation).",
 }
 
 
@@ -173,6 +176,7 @@ def default_parameters(
     }
     if passive:
         params["passive"] = passive
+    params["defaults"] = RobotDefaults().to_yaml()
     return params
 
 

@@ -18,7 +18,8 @@ def servo_counters(result: EpisodeResult) -> dict[str, int]:
 
 
 def episode_meta(rig: Rig, result: EpisodeResult, task: str, labels: dict[str, Any]) -> dict[str, Any]:
-    """JSON-able metadata of a finished episode; ``labels`` adds mode/predict as the user chose them."""
+    """JSON-able metadata of a finished episode (the keys of :class:`EpisodeMeta`, which the writer stores);
+    ``labels`` adds mode/predict as the user chose them."""
     described = rig.describe()
     inputs = input_metrics(result.log)
     rates = dict(described["rates"])

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from uttg_collect.dataset.episode_store import SCHEMA, episode_paths, read_json
+from uttg_collect.dataset.episode_meta import EpisodeMeta, EpisodeMetaError
+from uttg_collect.dataset.episode_store import episode_paths, read_json
 from uttg_collect.replay.errors import RECORD_WRITER, EpisodeReadError, MissingFieldError
 from uttg_collect.trajectory.limits import JointLimits
 
@@ -120,9 +121,10 @@ def load_record(root: str | Path, index: int) -> EpisodeRecord:
         meta = read_json(json_path)
     except (OSError, ValueError) as err:
         raise EpisodeReadError(index, rel_json, f"unreadable JSON ({err})") from err
-    if meta.get("schema") != SCHEMA:
-        logger.warning("episode %d: record schema %r, this version reads %r; fields may be missing",
-                       index, meta.get("schema"), SCHEMA)
+    try:
+        meta = EpisodeMeta.from_json(meta).to_json()  # checks the version; a file without one is version 1
+    except EpisodeMetaError as err:
+        raise EpisodeReadError(index, rel_json, str(err)) from err
     record = EpisodeRecord(index, meta, {}, rel_npz)
     if not npz_path.is_file():
         record.problems.append(f"{rel_npz} is missing")

@@ -34,7 +34,6 @@ logger = logging.getLogger(__name__)
 
 SOURCES = ("action", "command", "input")
 #: env name -> camera used for the replay video when the recording had none
-DEFAULT_CAMERAS = {"aloha_transfer_cube": "top", "aloha_insertion": "top", "franka_pick_cube": "front"}
 
 
 @dataclass
@@ -80,14 +79,30 @@ def _time_limit(record: EpisodeRecord, session_config: dict, frames: int, fps: f
     configured = (session_config.get("dataset") or {}).get("episode_time_s")
     if configured:
         return float(configured)
-    from uttg_collect.cli.record_config import ROBOT_DEFAULTS
+    from uttg_collect.kinematics.errors import RobotConfigError
+    from uttg_collect.kinematics.robot_defaults import load_robot_defaults
 
-    return float(ROBOT_DEFAULTS.get(record.robot or "", {}).get("episode_time_s", frames / fps + 5.0))
+    try:
+        return load_robot_defaults(record.robot).episode_time_s if record.robot else frames / fps + 5.0
+    except RobotConfigError:  # a robot file that is not here any more: the recording plus a margin
+        return frames / fps + 5.0
+
+
+def _robot_camera(robot: str | None) -> str:
+    """The first camera of the robot file's ``defaults:`` (for records that name no camera)."""
+    from uttg_collect.kinematics.errors import RobotConfigError
+    from uttg_collect.kinematics.robot_defaults import load_robot_defaults
+
+    try:
+        cameras = load_robot_defaults(robot).cameras if robot else ()
+    except RobotConfigError:
+        cameras = ()
+    return cameras[0] if cameras else "top"
 
 
 def _video_settings(record: EpisodeRecord, env: str, options: ReplayOptions) -> tuple[str, int, int]:
     cameras = record.meta.get("cameras") or []
-    camera = options.camera or (cameras[0] if cameras else DEFAULT_CAMERAS.get(env, "top"))
+    camera = options.camera or (cameras[0] if cameras else _robot_camera(record.robot))
     if options.video_size:
         width, height = options.video_size
     else:
