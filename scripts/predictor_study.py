@@ -21,11 +21,11 @@ import numpy as np
 from uttg_collect.evaluation.recording import load_joint_stream
 from uttg_collect.evaluation.stream import benchmark
 from uttg_collect.kinematics.robot_config import load_robot
-from uttg_collect.methods import method_for_mode
+from uttg_collect.settings import GeneratorSettings
 
 START, END = "<!-- bench:predictor:start -->", "<!-- bench:predictor:end -->"
 #: the uttg-smooth preset without its predictor (same grid, smoothing and limits handling)
-SMOOTH_WITHOUT_KF = method_for_mode("smooth", predict=False)
+SMOOTH_WITHOUT_KF = GeneratorSettings(mode="smooth", predict=False).method_spec()
 PAIRS = [(SMOOTH_WITHOUT_KF, "uttg-smooth"), ("uttg-rapid", "uttg-rapid+kf"), ("uttg-precise", "uttg-precise+kf")]
 LABELS = {SMOOTH_WITHOUT_KF: "uttg-smooth without KF"}
 
