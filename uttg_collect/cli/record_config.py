@@ -16,9 +16,9 @@ from pathlib import Path
 
 from uttg_collect.cli.record_args import preload_teleop_config
 from uttg_collect.errors import ConfigError
-from uttg_collect.kinematics.ik_settings import IKSettings
 from uttg_collect.kinematics.robot_defaults import RobotDefaults, load_robot_defaults
 from uttg_collect.settings import GeneratorSettings, choose_clock
+from uttg_collect.settings.ik import IKSettings
 
 preload_teleop_config()  # before sources.configs: its LeRobot import then skips torch (see record_args)
 from uttg_collect.sources.configs import ScriptedSourceConfig, SourceConfig  # noqa: E402

@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
-from uttg_collect.kinematics.ik_settings import IKSettings
 from uttg_collect.lerobot_plugin.inner_choices import TeleopSourceChoice
 from uttg_collect.settings import GeneratorSettings
+from uttg_collect.settings.ik import IKSettings
 from uttg_collect.sources.configs import ScriptedSourceConfig
 
 

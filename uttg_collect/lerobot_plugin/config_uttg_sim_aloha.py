@@ -7,13 +7,15 @@ from dataclasses import dataclass, field
 from lerobot.cameras.configs import CameraConfig
 from lerobot.robots.config import RobotConfig
 
-from uttg_collect.kinematics.robot_defaults import load_robot_defaults
 from uttg_collect.lerobot_plugin.config_sim_robot import UttgSimRobotConfig
 from uttg_collect.lerobot_plugin.config_uttg_mujoco import UttgMujocoCameraConfig
 
 
 def _aloha_cameras() -> dict[str, CameraConfig]:
-    """The cameras and image size of the robot file's ``defaults:`` block."""
+    """The cameras and image size of the robot file's ``defaults:`` block (read when a config is made: the
+    plugin scan imports this module and must stay light)."""
+    from uttg_collect.kinematics.robot_defaults import load_robot_defaults
+
     defaults = load_robot_defaults("aloha")
     return {name: UttgMujocoCameraConfig(width=defaults.width, height=defaults.height) for name in defaults.cameras}
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uttg_collect.errors import UttgError
-from uttg_collect.kinematics.ik_settings import IKSettings
 from uttg_collect.provenance import software
 from uttg_collect.settings.generator import GeneratorSettings
+from uttg_collect.settings.ik import IKSettings
 from uttg_collect.sources.base import Source, SourceContext
 from uttg_collect.trajectory.follower import Follower
 from uttg_collect.trajectory.limits import JointLimits

@@ -47,13 +47,13 @@ def _source_finished(record: EpisodeRecord) -> bool:
 def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSettings, sink: FrameSink) -> RerunResult:
     """Run ``record``'s input through ``settings.method`` (see module docstring); frames go to ``sink``."""
     import uttg_collect.envs  # noqa: F401  (headless GL backend before MuJoCo is imported)
-    from uttg_collect.kinematics.ik_settings import IKSettings
     from uttg_collect.pipeline.clocks import SimClock
     from uttg_collect.pipeline.episode import EpisodeSpec
     from uttg_collect.pipeline.episode_metrics import command_metrics
     from uttg_collect.pipeline.rig import Rig, RigConfig
     from uttg_collect.pipeline.sim_loop import run_episode_sim
     from uttg_collect.settings import GeneratorSettings
+    from uttg_collect.settings.ik import IKSettings
 
     rows = recorded_rows(record)
     nominal = record.rate("input_hz") or record.rate("input_measured_hz")

@@ -1,4 +1,6 @@
-"""``--ik.*`` / ``--teleop.ik.*``: how pose inputs become joint targets (PlaCo IK)."""
+"""``--ik.*`` / ``--teleop.ik.*``: how pose inputs become joint targets (PlaCo IK, ``kinematics/ik.py``).
+
+Here, not in ``kinematics/``, because config classes import it and that package loads pinocchio."""
 
 from __future__ import annotations
 
