@@ -25,7 +25,7 @@ from uttg_collect.evaluation.live_faults import run_with_faults
 def measure(method: str, seconds: float, seed: int, faults: bool) -> dict:
     result, rig, pauses = run_with_faults(method, seconds, seed, faults)
     _, q = result.log.commands()
-    dt = 1.0 / rig.config.output_rate
+    dt = 1.0 / rig.config.generator.rate_out
     arm, grippers = list(rig.robot.arm_indices), list(rig.robot.gripper_indices)
     limits = rig.limits.subset(arm)
     v = np.abs(np.diff(q[:, arm], axis=0)) / dt / limits.velocity

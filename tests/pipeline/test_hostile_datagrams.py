@@ -323,7 +323,7 @@ def test_hostile_datagram_soak_100k_against_a_live_recording() -> None:
     assert len(seqs) > 0.8 * len(valid_seqs)
     assert np.isin(arrays["target_status"], (0, 1)).mean() > 0.95  # and they drove the robot
     t, q = result.log.commands()
-    dt = 1.0 / rig.config.output_rate
+    dt = 1.0 / rig.config.generator.rate_out
     arm, grippers = list(ROBOT.arm_indices), list(ROBOT.gripper_indices)
     assert np.all(np.isfinite(q))
     assert metrics.limit_violations(q[:, arm], dt, rig.limits.subset(arm)) == 0  # position, v, a and jerk

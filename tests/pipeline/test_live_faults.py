@@ -29,7 +29,7 @@ ROBOT = load_robot("aloha")
 def test_frozen_planner_never_makes_the_servo_step(method: str, seed: int) -> None:
     result, rig, stalls = run_with_faults(method, 3.0, seed)
     _, q = result.log.commands()
-    dt = 1.0 / rig.config.output_rate
+    dt = 1.0 / rig.config.generator.rate_out
     arm, grippers = list(ROBOT.arm_indices), list(ROBOT.gripper_indices)
     assert len(stalls) >= 5
     assert result.counters["command_underruns"] > 0  # the faults really starved the servo

@@ -228,6 +228,24 @@ def split_config_arg(argv: list[str]) -> tuple[str | None, str | None, list[str]
     return flag, path, rest
 
 
+def source_type(args: list[str], config_text: str = "") -> str:
+    """The ``--source.type`` draccus will choose: the last such flag, else the YAML's ``source.type``, else the
+    default (scripted). Known before parsing, so a leader's LeRobot teleoperators can be registered first."""
+    import yaml
+
+    chosen = None
+    for i, arg in enumerate(args):
+        name, eq, value = arg.partition("=")
+        if name == "--source.type":
+            chosen = value if eq else (args[i + 1] if i + 1 < len(args) else None)
+    if chosen is None and config_text:
+        data = yaml.safe_load(config_text) or {}
+        source = data.get("source") if isinstance(data, dict) else None
+        if isinstance(source, dict) and isinstance(source.get("type"), str):
+            chosen = source["type"]
+    return chosen or "scripted"
+
+
 def read_config_file(flag: str, path: str) -> str:
     """The file's text after checking it exists and is a YAML mapping (one-line errors otherwise)."""
     import yaml
@@ -271,6 +289,13 @@ def _source_owners(args: list[str]) -> dict[str, list[str]]:
 
 def draccus_message(err: BaseException, args: list[str] | None = None) -> str:
     """One line from a draccus / argparse error, naming the flag (and YAML key) it is about."""
+    cause = err
+    while cause is not None:  # a settings class's own check (__post_init__), wrapped by draccus: its message
+        if isinstance(cause, ConfigError):
+            message = " ".join(str(cause).split())
+            flag = re.match(r"(generator|ik)\.\w+", message)
+            return f"--{message}" if flag else message
+        cause = cause.__cause__ or cause.__context__
     text = " ".join(str(err).split())
     if text.startswith("`") and "`:" in text:  # "`dataset.fps`: Couldn't parse 'abc' into an int"
         key, _, rest = text[1:].partition("`:")

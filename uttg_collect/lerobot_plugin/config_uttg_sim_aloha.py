@@ -12,7 +12,12 @@ from uttg_collect.lerobot_plugin.config_uttg_mujoco import UttgMujocoCameraConfi
 
 
 def _aloha_cameras() -> dict[str, CameraConfig]:
-    return {"top": UttgMujocoCameraConfig(width=640, height=480)}
+    """The cameras and image size of the robot file's ``defaults:`` block (read when a config is made: the
+    plugin scan imports this module and must stay light)."""
+    from uttg_collect.kinematics.robot_defaults import load_robot_defaults
+
+    defaults = load_robot_defaults("aloha")
+    return {name: UttgMujocoCameraConfig(width=defaults.width, height=defaults.height) for name in defaults.cameras}
 
 
 @RobotConfig.register_subclass("uttg_sim_aloha")

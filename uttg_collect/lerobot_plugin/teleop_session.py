@@ -29,7 +29,6 @@ from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
 
 logger = logging.getLogger(__name__)
 
-CLOCKS = ("auto", "sim", "wall")
 #: wall clock: how far ahead of each tick the planner process computes its command [s]
 COMMAND_LOOKAHEAD_S = 0.02
 #: wall clock: a servo this many ticks late skips ahead (the robot only takes the newest command)
@@ -54,27 +53,14 @@ def resolve_model(config: UttgConfig, link: SimLink | None) -> str:
 
 
 def method_spec(config: UttgConfig) -> str:
-    from uttg_collect.methods import MODES, method_for_mode
-
-    if config.method:
-        return config.method
-    if config.mode not in MODES:
-        raise PluginConfigError(f"--teleop.mode={config.mode!r} is not one of {', '.join(MODES)}")
-    return method_for_mode(config.mode, config.predict)
+    return config.generator.method_spec()
 
 
 def choose_clock(config: UttgConfig, link: SimLink | None, source: Source) -> str:
-    if config.clock not in CLOCKS:
-        raise PluginConfigError(f"--teleop.clock must be one of {', '.join(CLOCKS)}, got {config.clock!r}")
-    if config.clock == "sim" or (config.clock == "auto" and link is not None and not source.live):
-        if link is None:
-            raise PluginConfigError("--teleop.clock=sim needs a uttg sim robot (--robot.type=uttg_sim_aloha|"
-                                    "uttg_sim_franka); use --teleop.clock=wall with other robots")
-        if source.live:
-            raise PluginConfigError(f"--teleop.source.type={source.name} is live input: it needs --teleop.clock=wall "
-                                    "(or auto)")
-        return "sim"
-    return "wall"
+    from uttg_collect.settings import choose_clock as choose
+
+    return choose(config.clock, source.live, link is not None, flag="--teleop.clock",
+                  source_flag="--teleop.source.type", source_name=source.name)
 
 
 @dataclass
@@ -112,8 +98,6 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     if not isinstance(config.source, SourceConfig):
         raise PluginConfigError(f"--teleop.source.type must be one of {sorted(SourceConfig.get_known_choices())}, "
                                 f"got {type(config.source).__name__}")
-    if config.rate_out <= 0 or config.watchdog_s <= 0:
-        raise PluginConfigError("--teleop.rate_out and --teleop.watchdog_s must be > 0")
     link = registry.find(config.sim_robot_id)
     if config.source.type == "scripted":
         link = registry.require(config.sim_robot_id, "--teleop.source.type=scripted (it watches the simulated scene)")
@@ -123,7 +107,7 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     scales = unit_scales(robot.action_dim, robot.gripper_indices, config.units)
     if link is not None and config.units != "si":
         raise PluginConfigError(f"uttg sim robots take SI units: drop --teleop.units={config.units}")
-    method = method_spec(config)
+    method, rate_out = method_spec(config), config.generator.rate_out
     source_config, inner = config.source, None
     if isinstance(source_config, LeaderSourceConfig):
         source_config, inner = _prepare_leader(source_config, robot.action_names, keys, scales)
@@ -133,14 +117,14 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     clock = choose_clock(config, link, source)
     limits = planning_limits(robot.action_limits(), robot.gripper_indices, 1.0)
     try:
-        make_follower(method, limits, source.nominal_rate, config.rate_out, groups=robot.actuator_groups)
+        make_follower(method, limits, source.nominal_rate, rate_out, groups=robot.actuator_groups)
     except (UnknownMethodError, ValueError) as err:
-        raise PluginConfigError(f"--teleop.method/--teleop.mode: {err}") from err
+        raise PluginConfigError(f"--teleop.generator.method/--teleop.generator.mode: {err}") from err
 
     home = np.asarray(link.home_action if link is not None else robot.home_action, dtype=float)
     fk = _lazy_fk(robot)
     view = LinkedSceneView(link, fk) if link is not None else RestingSceneView(home, fk)
-    driver = _driver(clock, method, robot, model, source, limits, config)
+    driver = _driver(clock, method, rate_out, robot, model, source, limits, config)
     teleop_clock: SimTeleopClock | WallTeleopClock
     if isinstance(driver, SimClockDriver):
         assert link is not None
@@ -168,12 +152,12 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
             driver.planner.close()
         raise
     logger.info("uttg teleoperator: %s source (%g Hz) -> %s at %g Hz on the %s clock, robot model %s%s",
-                source.name, source.nominal_rate, method, config.rate_out, clock, model,
+                source.name, source.nominal_rate, method, rate_out, clock, model,
                 f", linked to sim robot {link.env_name}" if link is not None else "")
     return TeleopSession(keys=keys, source=source, clock=teleop_clock, link=link, method=method, scales=scales)
 
 
-def _driver(clock: str, method: str, robot: Any, model: str, source: Source, limits: Any,
+def _driver(clock: str, method: str, rate_out: float, robot: Any, model: str, source: Source, limits: Any,
             config: UttgConfig) -> SimClockDriver | WallClockDriver:
     """The command pipeline of this teleoperator on its clock (the planner in a child process on the wall)."""
     from uttg_collect.pipeline.command_output import CommandOutput
@@ -181,19 +165,19 @@ def _driver(clock: str, method: str, robot: Any, model: str, source: Source, lim
     from uttg_collect.pipeline.planner import Planner, PlannerSpec
 
     groups = None if robot.actuator_groups is None else tuple(tuple(int(j) for j in g) for g in robot.actuator_groups)
-    spec = PlannerSpec(method, limits, groups, source.nominal_rate, config.rate_out,
-                       ik_robot=model if source.kind == "poses" else None, ik_posture_weight=config.ik_posture_weight)
+    spec = PlannerSpec(method, limits, groups, source.nominal_rate, rate_out,
+                       ik_robot=model if source.kind == "poses" else None, ik_posture_weight=config.ik.posture_weight)
     stage = InputStage(robot.action_dim, source.foreign_clock)
-    output = CommandOutput(limits, robot.action_limits(), 1.0 / config.rate_out)
+    output = CommandOutput(limits, robot.action_limits(), 1.0 / rate_out)
     if clock == "sim":
-        pipeline = CommandPipeline(source, stage, Planner(spec), output, config.watchdog_s)
-        return SimClockDriver(pipeline, config.rate_out)
+        pipeline = CommandPipeline(source, stage, Planner(spec), output, config.generator.watchdog_s)
+        return SimClockDriver(pipeline, rate_out)
     from uttg_collect.pipeline.planner_process import PlannerProcess
 
-    lookahead = max(1, round(COMMAND_LOOKAHEAD_S * config.rate_out))
-    pipeline = CommandPipeline(source, stage, PlannerProcess(spec, lookahead), output, config.watchdog_s,
+    lookahead = max(1, round(COMMAND_LOOKAHEAD_S * rate_out))
+    pipeline = CommandPipeline(source, stage, PlannerProcess(spec, lookahead), output, config.generator.watchdog_s,
                                drop_stale=True)
-    return WallClockDriver(pipeline, config.rate_out, max_lag_ticks=MAX_LAG_TICKS)
+    return WallClockDriver(pipeline, rate_out, max_lag_ticks=MAX_LAG_TICKS)
 
 
 def _prepare_leader(

@@ -18,7 +18,8 @@ def servo_counters(result: EpisodeResult) -> dict[str, int]:
 
 
 def episode_meta(rig: Rig, result: EpisodeResult, task: str, labels: dict[str, Any]) -> dict[str, Any]:
-    """JSON-able metadata of a finished episode; ``labels`` adds mode/predict as the user chose them."""
+    """JSON-able metadata of a finished episode (the keys of :class:`EpisodeMeta`, which the writer stores);
+    ``labels`` adds mode/predict as the user chose them."""
     described = rig.describe()
     inputs = input_metrics(result.log)
     rates = dict(described["rates"])
@@ -48,7 +49,7 @@ def episode_meta(rig: Rig, result: EpisodeResult, task: str, labels: dict[str, A
             "duration_s": float(result.frames / rig.config.fps),
             "sim_s": float(result.sim_s),
         },
-        "metrics": command_metrics(result.log, rig.limits, rig.config.output_rate, rig.robot.arm_indices),
+        "metrics": command_metrics(result.log, rig.limits, rig.config.generator.rate_out, rig.robot.arm_indices),
         "follower": result.follower_stats,
         "ik": {**ik_metrics(result.log), "rejected_inputs": result.counters.get("input_rejected", 0)},
         "inputs": {**inputs, "watchdog_stalls": result.counters.get("watchdog_stalls", 0),

@@ -21,13 +21,12 @@ from uttg_collect.pipeline.planner_process import PlannerProcess
 from uttg_collect.pipeline.sim_driver import SimClockDriver
 from uttg_collect.pipeline.wall_driver import WallClockDriver
 from uttg_collect.provenance import software
+from uttg_collect.settings.generator import GeneratorSettings
+from uttg_collect.settings.ik import IKSettings
 from uttg_collect.sources.base import Source, SourceContext
 from uttg_collect.trajectory.limits import JointLimits
 
 logger = logging.getLogger(__name__)
-
-#: robot name -> its default sim env
-DEFAULT_ENVS = {"aloha": "aloha_transfer_cube", "franka": "franka_pick_cube"}
 
 
 class RigError(UttgError, ValueError):
@@ -37,21 +36,19 @@ class RigError(UttgError, ValueError):
 @dataclass
 class RigConfig:
     robot: str = "aloha"
-    env: str | None = None  # default: DEFAULT_ENVS[robot]
-    method: str = "uttg-smooth"
-    output_rate: float = 200.0
+    env: str | None = None  # default: the robot file's defaults.env
+    #: the generator (mode/method, rate_out, watchdog_s), as the user gave it
+    generator: GeneratorSettings = field(default_factory=GeneratorSettings)
     fps: float = 50.0
     cameras: Sequence[str] = ("top",)
     width: int = 640
     height: int = 480
     geom_groups: tuple[int, ...] | None = None
-    watchdog_s: float = 0.5
     tail_s: float = 0.5
     #: wall clock: how far ahead of each tick its command is computed (absorbs slow plans) [s]
     command_lookahead_s: float = 0.02
-    #: PlaCo posture-task weight toward home for pose inputs: keeps a 6-DoF wrist from flipping its roll
-    #: joints by ~pi when the path crosses the wrist singularity (costs < 1 mm of pose error near home)
-    ik_posture_weight: float | None = 1e-4
+    #: pose inputs: PlaCo IK (posture weight)
+    ik: IKSettings = field(default_factory=IKSettings)
     #: normalized gripper range the planner may overshoot by (the sim clips into 0..1, see planning_limits)
     gripper_margin: float = 1.0
     extra: dict = field(default_factory=dict)
@@ -60,10 +57,12 @@ class RigConfig:
     def env_name(self) -> str:
         if self.env:
             return self.env
-        if self.robot not in DEFAULT_ENVS:
-            known = sorted(DEFAULT_ENVS.values())
-            raise RigError(f"robot {self.robot!r} has no default env; pass --env (one of {known})")
-        return DEFAULT_ENVS[self.robot]
+        from uttg_collect.kinematics.robot_defaults import load_robot_defaults
+
+        env = load_robot_defaults(self.robot).env
+        if env is None:
+            raise RigError(f"robot {self.robot!r} has no default env (no defaults.env in its file); pass --env")
+        return env
 
 
 def planning_limits(limits: JointLimits, gripper_indices: Sequence[int], margin: float) -> JointLimits:
@@ -91,8 +90,8 @@ class Rig:
         from uttg_collect.kinematics.fk import ForwardKinematics
         from uttg_collect.pipeline.input_stage import InputStage
 
-        if config.output_rate <= 0 or config.fps <= 0:
-            raise RigError(f"output rate and fps must be > 0, got {config.output_rate} and {config.fps}")
+        if config.generator.rate_out <= 0 or config.fps <= 0:
+            raise RigError(f"output rate and fps must be > 0, got {config.generator.rate_out} and {config.fps}")
         self.config = config
         self.env_name = config.env_name
         self.robot = load_robot(config.robot)
@@ -114,8 +113,8 @@ class Rig:
         self.groups = self.robot.actuator_groups  # each arm and gripper planned on its own
         groups = None if self.groups is None else tuple(tuple(int(j) for j in g) for g in self.groups)
         self.planner_spec = PlannerSpec(
-            config.method, self.planning_limits, groups, source.nominal_rate, config.output_rate,
-            ik_robot=config.robot if source.kind == "poses" else None, ik_posture_weight=config.ik_posture_weight)
+            config.generator.method_spec(), self.planning_limits, groups, source.nominal_rate, config.generator.rate_out,
+            ik_robot=config.robot if source.kind == "poses" else None, ik_posture_weight=config.ik.posture_weight)
         self._local_planner = Planner(self.planner_spec)  # fails early on a bad method spec
         self.input_stage = InputStage(self.robot.action_dim, source.foreign_clock)
         self._opened = False
@@ -150,7 +149,7 @@ class Rig:
     def planner_process(self) -> PlannerProcess:
         """The session's planner process for the wall clock (started on first use, see ``planner_process``)."""
         if self._planner is None or not self._planner.alive:
-            lookahead = max(1, int(round(self.config.command_lookahead_s * self.config.output_rate)))
+            lookahead = max(1, int(round(self.config.command_lookahead_s * self.config.generator.rate_out)))
             self._planner = PlannerProcess(self.planner_spec, lookahead)
             self._drivers.pop("wall", None)
         return self._planner
@@ -163,13 +162,13 @@ class Rig:
             planner = self._local_planner
         driver = self._drivers.get(clock.kind)
         if driver is None or driver.clock is not clock:
-            output = CommandOutput(self.planning_limits, self.limits, 1.0 / self.config.output_rate)
-            pipeline = CommandPipeline(self.source, self.input_stage, planner, output, self.config.watchdog_s,
+            output = CommandOutput(self.planning_limits, self.limits, 1.0 / self.config.generator.rate_out)
+            pipeline = CommandPipeline(self.source, self.input_stage, planner, output, self.config.generator.watchdog_s,
                                        drop_stale=clock.kind == "wall")
             if isinstance(clock, WallClock):
-                driver = WallClockDriver(pipeline, self.config.output_rate, clock)
+                driver = WallClockDriver(pipeline, self.config.generator.rate_out, clock)
             else:
-                driver = SimClockDriver(pipeline, self.config.output_rate, clock)
+                driver = SimClockDriver(pipeline, self.config.generator.rate_out, clock)
             self._drivers[clock.kind] = driver
         return driver
 
@@ -178,8 +177,8 @@ class Rig:
         return {
             "robot": self.robot.name,
             "env": self.env_name,
-            "method": self.config.method,
-            "rates": {"input_hz": self.source.nominal_rate, "output_hz": self.config.output_rate,
+            "method": self.config.generator.method_spec(),
+            "rates": {"input_hz": self.source.nominal_rate, "output_hz": self.config.generator.rate_out,
                       "dataset_fps": self.config.fps},
             "limits": {"names": list(lim.names), "lower": lim.lower.tolist(), "upper": lim.upper.tolist(),
                        "velocity": lim.velocity.tolist(), "acceleration": lim.acceleration.tolist(),
