@@ -20,6 +20,8 @@ Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizo
 ``jerk``        1/0: include jerk in time scaling (default 1)
 ``reach``       rapid mode: pull knot targets back to this fraction of what the limits can reach in time
 ``jump``        a target farther than this many input periods at full speed gets a stop-and-go quintic
+``min_cutoff``  rapid mode: speed-adaptive smoothing on, cutoff min_cutoff + beta x speed [Hz] (``beta``,
+                ``d_cutoff`` as in ``oneeuro``; see docs/generator.md)
 =============== ============================================================================
 """
 
@@ -64,9 +66,9 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf",
                 "oneeuro", "lerobot-linear")
-_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods", "jump", "reach"}
+_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods", "jump", "reach", "min_cutoff", "beta", "d_cutoff", "variant"}
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
-_ONE_EURO_KEYS = {"min_cutoff", "beta", "d_cutoff"}  # Hz, s/rad, Hz (One Euro filter, Casiez et al. 2012)
+_ONE_EURO_KEYS = {"min_cutoff", "beta", "d_cutoff", "variant"}  # Hz, s/rad, Hz (One Euro filter, Casiez et al. 2012)
 
 
 #: ``--mode`` of ``uttg-record`` and the LeRobot teleoperator -> method spec (with the predictor)
@@ -158,7 +160,7 @@ def make_follower(
 
     mode = Mode.PRECISE if name.startswith("uttg-precise") else Mode.RAPID
     config = GeneratorConfig(mode=mode, input_period=input_period, output_period=1.0 / rate_out)
-    numeric = {k: _number(params, k, spec) for k in params if k != "model"}
+    numeric = {k: _number(params, k, spec) for k in params if k not in ("model", "variant")}
     updates = {}
     if "mu" in numeric:
         updates["mu"] = numeric["mu"]
@@ -192,6 +194,14 @@ def make_follower(
         updates["reach_fraction"] = numeric["reach"]
     if "jump" in numeric:
         updates["jump_periods"] = numeric["jump"]
+    if "min_cutoff" in numeric:
+        updates["adaptive_min_cutoff"] = numeric["min_cutoff"]
+    if "beta" in numeric:
+        updates["adaptive_beta"] = numeric["beta"]
+    if "variant" in params:
+        updates["adaptive_variant"] = params["variant"]
+    if "d_cutoff" in numeric:
+        updates["adaptive_d_cutoff"] = numeric["d_cutoff"]
     try:
         config = replace(config, **updates)
     except ValueError as err:

@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
+from uttg_collect.trajectory.adaptive import SpeedEstimator, adaptive_gain
 from uttg_collect.trajectory.chained import ChainedTrajectory
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
@@ -82,6 +83,14 @@ class GeneratorConfig:
     # knot's time are pulled back into reach (None = off). Keeps the pursuit of a too-fast operator at the
     # limit instead of letting time scaling stretch (slow down) the whole plan.
     reach_fraction: float | None = None
+    # rapid mode, speed-adaptive smoothing (trajectory/adaptive.py; None = off, today's behaviour): each
+    # re-plan moves every joint's knot targets from the running plan toward the new targets by the One Euro
+    # gain of cutoff ``adaptive_min_cutoff + adaptive_beta * |speed|`` [Hz], speed low-passed at
+    # ``adaptive_d_cutoff`` [Hz]: slow joints (ticks, tremor) are smoothed hard, fast ones barely.
+    adaptive_min_cutoff: float | None = None
+    adaptive_beta: float = 0.0  # [Hz per rad/s]
+    adaptive_d_cutoff: float = 1.0
+    adaptive_variant: str = "plan"  # plan | filter | planlag (experimental)
 
     def __post_init__(self) -> None:
         if not self.input_period > 0 or not self.output_period > 0:
@@ -92,6 +101,10 @@ class GeneratorConfig:
             raise ValueError("prediction_weight and inserted_weight must be > 0")
         if self.reach_fraction is not None and not 0 < self.reach_fraction <= 1:
             raise ValueError("reach_fraction must be in (0, 1]")
+        if self.adaptive_min_cutoff is not None and not self.adaptive_min_cutoff > 0:
+            raise ValueError("adaptive_min_cutoff must be > 0 Hz (or None = off)")
+        if not self.adaptive_beta >= 0 or not self.adaptive_d_cutoff > 0:
+            raise ValueError("adaptive_beta must be >= 0 and adaptive_d_cutoff > 0 Hz")
 
     @property
     def smoothing_mu(self) -> float:
@@ -132,6 +145,9 @@ class OnlineGenerator(Follower):
         self._renewal_knot = np.inf
         self._last_plan_t = -np.inf
         self._hold = None
+        self._speed = SpeedEstimator(config.adaptive_d_cutoff)
+        from uttg_collect.trajectory.one_euro import OneEuroFilter
+        self._euro = OneEuroFilter(config.adaptive_min_cutoff or 1.0, config.adaptive_beta, config.adaptive_d_cutoff)
 
     # -- Follower hooks -------------------------------------------------------------------------
     def _reset(self, t: float, q: np.ndarray) -> None:
@@ -143,10 +159,17 @@ class OnlineGenerator(Follower):
         self._chasing = False
         self._renewal = np.inf
         self._last_plan_t = -np.inf
+        self._speed.reset()
+        self._euro.reset()
         if self.predictor is not None:
             self.predictor.reset()
 
     def _push(self, t: float, q: np.ndarray) -> None:
+        self._speed.update(t, q)
+        if self.config.adaptive_min_cutoff is not None and self.config.adaptive_variant != "plan":
+            filtered = self._euro(t, q)
+            if self.config.adaptive_variant == "filter":
+                q = filtered
         if self.predictor is not None:
             self.predictor.update(t, q)
         self._newest = (t, q)
@@ -268,6 +291,7 @@ class OnlineGenerator(Follower):
         if not self._fresh and (not cfg.replan_every_tick or t - self._last_plan_t < cfg.output_period - 1e-9):
             return
         self._fresh = False
+        since_last_plan = t - self._last_plan_t
         self._last_plan_t = t
         newest = self._newest[1]
         if cfg.grid_latency is not None:
@@ -303,6 +327,12 @@ class OnlineGenerator(Follower):
         if self._is_jump(q, newest):
             self._move_to(t, q, qd, qdd, newest)
             return
+        if cfg.adaptive_min_cutoff is not None and cfg.adaptive_variant != "filter":
+            if cfg.adaptive_variant == "planlag":
+                self._speed.speed = self._euro._dx
+            gain = adaptive_gain(self._speed.speed, since_last_plan, cfg.adaptive_min_cutoff, cfg.adaptive_beta)
+            prior = np.array([self._plan.state(tk)[0] for tk in times])
+            targets = prior + gain * (targets - prior)
         if cfg.reach_fraction is not None:
             reachable = self._within_reach(q, qd, times - t, targets, cfg.reach_fraction)
             # A pulled-back plan stops short of the target: keep re-planning (every output period) until
