@@ -20,8 +20,9 @@ Parameters ride on the name, colon-separated, e.g. ``uttg-rapid+kf:mu=0.3:horizo
 ``jerk``        1/0: include jerk in time scaling (default 1)
 ``reach``       rapid mode: pull knot targets back to this fraction of what the limits can reach in time
 ``jump``        a target farther than this many input periods at full speed gets a stop-and-go quintic
-``min_cutoff``  rapid mode: speed-adaptive smoothing on, cutoff min_cutoff + beta x speed [Hz] (``beta``,
-                ``d_cutoff`` as in ``oneeuro``; see docs/generator.md)
+``min_cutoff``  speed-adaptive smoothing: One Euro on the samples, cutoff min_cutoff + beta x speed [Hz]
+                (``beta``, ``d_cutoff`` as in ``oneeuro``); ``lead_speed`` [rad/s]: predicted knots lead by
+                speed / (speed + lead_speed) of the prediction (see docs/generator.md)
 =============== ============================================================================
 """
 
@@ -51,24 +52,27 @@ PRESETS: dict[str, tuple[str, dict[str, str]]] = {
     "uttg-smooth": (
         "uttg-rapid+kf",
         {"grid_periods": "1.5", "horizon_periods": "0", "points": "1", "mu": "0.5", "q": "2", "tick": "0",
-         "reach": "0.9"},
+         "reach": "0.9", "min_cutoff": "1", "beta": "256"},
     ),
+    # Both: One Euro (min_cutoff 1 Hz, beta 256 Hz per rad/s) on the samples kills resting encoder-tick
+    # flicker (docs/generator.md, "Speed-adaptive smoothing"); fast also gets 3 loosely weighted predicted
+    # knots, so its plans continue the motion instead of braking to rest 2 periods ahead.
     # Latency first: knots one input period after each sample, led by the predictor by the same amount,
     # light smoothing. (Knots half a period out with two predicted points reached 14 ms at 25 Hz, but at
     # 50 Hz their 10 ms horizon left no room to brake and the error grew to ~90 mrad: this one holds from
     # 10 to 50 Hz.)
     "uttg-fast": (
         "uttg-rapid+kf",
-        {"grid_periods": "1", "horizon_periods": "1", "points": "1", "mu": "0.8", "q": "5", "tick": "0",
-         "reach": "0.9"},
+        {"grid_periods": "1", "horizon_periods": "1.25", "points": "3", "weight": "0.05", "mu": "0.8", "q": "5",
+         "tick": "0", "reach": "0.9", "min_cutoff": "1", "beta": "256"},
     ),
 }
 
 BASE_METHODS = ("zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf",
                 "oneeuro", "lerobot-linear")
-_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods", "jump", "reach", "min_cutoff", "beta", "d_cutoff", "variant"}
+_GENERATOR_KEYS = {"mu", "t_ref_ms", "lookahead", "horizon_ms", "weight", "jerk", "inserted_weight", "points", "spacing_ms", "hold", "grid_ms", "tick", "grid_periods", "horizon_periods", "jump", "reach", "min_cutoff", "beta", "d_cutoff", "lead_speed"}
 _PREDICTOR_KEYS = {"q", "sigma_mrad", "model", "blend"}
-_ONE_EURO_KEYS = {"min_cutoff", "beta", "d_cutoff", "variant"}  # Hz, s/rad, Hz (One Euro filter, Casiez et al. 2012)
+_ONE_EURO_KEYS = {"min_cutoff", "beta", "d_cutoff"}  # Hz, s/rad, Hz (One Euro filter, Casiez et al. 2012)
 
 
 #: ``--mode`` of ``uttg-record`` and the LeRobot teleoperator -> method spec (with the predictor)
@@ -160,7 +164,7 @@ def make_follower(
 
     mode = Mode.PRECISE if name.startswith("uttg-precise") else Mode.RAPID
     config = GeneratorConfig(mode=mode, input_period=input_period, output_period=1.0 / rate_out)
-    numeric = {k: _number(params, k, spec) for k in params if k not in ("model", "variant")}
+    numeric = {k: _number(params, k, spec) for k in params if k != "model"}
     updates = {}
     if "mu" in numeric:
         updates["mu"] = numeric["mu"]
@@ -198,8 +202,8 @@ def make_follower(
         updates["adaptive_min_cutoff"] = numeric["min_cutoff"]
     if "beta" in numeric:
         updates["adaptive_beta"] = numeric["beta"]
-    if "variant" in params:
-        updates["adaptive_variant"] = params["variant"]
+    if "lead_speed" in numeric:
+        updates["lead_speed"] = numeric["lead_speed"]
     if "d_cutoff" in numeric:
         updates["adaptive_d_cutoff"] = numeric["d_cutoff"]
     try:

@@ -13,7 +13,10 @@ from tests.trajectory.streams import assert_feasible_and_c2, bounded_limits
 from uttg_collect.methods import make_follower
 from uttg_collect.trajectory.follower import InvalidTargetError
 
-METHODS = ["uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf", "uttg-smooth", "uttg-fast"]
+METHODS = ["uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf", "uttg-smooth", "uttg-fast",
+           # speed-adaptive smoothing and lead (GeneratorConfig.adaptive_* / lead_speed), beyond the presets
+           "uttg-rapid+kf:grid_periods=1:tick=0:reach=0.9:points=3:weight=0.05:min_cutoff=1:beta=256:lead_speed=0.1",
+           "uttg-precise+kf:min_cutoff=0.5:beta=8:d_cutoff=2"]
 KINDS = ["normal", "normal", "normal", "nan", "inf", "short", "duplicate", "past", "future", "jump", "beyond", "stall"]
 
 event = st.tuples(
@@ -77,7 +80,7 @@ def run_hostile(method, spec):
 
 #: streams per method: the default run keeps a quick sample; the slow suite runs >= 2 000 streams in all
 DEFAULT_STREAMS = 25
-SLOW_STREAMS = 350  # x 6 methods = 2 100 streams
+SLOW_STREAMS = 350  # x 8 methods = 2 800 streams
 
 
 def _run_streams(method: str, count: int, max_events: int) -> int:

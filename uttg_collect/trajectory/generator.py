@@ -25,10 +25,11 @@ from typing import Protocol
 
 import numpy as np
 
-from uttg_collect.trajectory.adaptive import SpeedEstimator, adaptive_gain
+from uttg_collect.trajectory.adaptive import lead_factor
 from uttg_collect.trajectory.chained import ChainedTrajectory
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.one_euro import OneEuroFilter
 from uttg_collect.trajectory.piecewise import GroupedPlan, PiecewisePolynomial
 from uttg_collect.trajectory.plan_builder import PlanRequest, build_plan
 from uttg_collect.trajectory.ptp import plan_ptp
@@ -83,14 +84,15 @@ class GeneratorConfig:
     # knot's time are pulled back into reach (None = off). Keeps the pursuit of a too-fast operator at the
     # limit instead of letting time scaling stretch (slow down) the whole plan.
     reach_fraction: float | None = None
-    # rapid mode, speed-adaptive smoothing (trajectory/adaptive.py; None = off, today's behaviour): each
-    # re-plan moves every joint's knot targets from the running plan toward the new targets by the One Euro
-    # gain of cutoff ``adaptive_min_cutoff + adaptive_beta * |speed|`` [Hz], speed low-passed at
-    # ``adaptive_d_cutoff`` [Hz]: slow joints (ticks, tremor) are smoothed hard, fast ones barely.
+    # Speed-adaptive smoothing (trajectory/adaptive.py, docs/generator.md; None = off, the paper's behaviour):
+    # each sample goes through a One Euro filter, cutoff adaptive_min_cutoff + adaptive_beta * |speed| [Hz],
+    # speed low-passed at adaptive_d_cutoff [Hz], before it becomes a knot target or reaches the predictor.
     adaptive_min_cutoff: float | None = None
     adaptive_beta: float = 0.0  # [Hz per rad/s]
-    adaptive_d_cutoff: float = 1.0
-    adaptive_variant: str = "plan"  # plan | filter | planlag (experimental)
+    adaptive_d_cutoff: float = 1.0  # [Hz]
+    # rapid mode: predicted knots lead the newest target by |v| / (|v| + lead_speed) of the predictor's lead
+    # (per joint, v = One Euro's speed estimate [rad/s]): no extrapolation at rest, full lead when fast.
+    lead_speed: float | None = None
 
     def __post_init__(self) -> None:
         if not self.input_period > 0 or not self.output_period > 0:
@@ -105,6 +107,8 @@ class GeneratorConfig:
             raise ValueError("adaptive_min_cutoff must be > 0 Hz (or None = off)")
         if not self.adaptive_beta >= 0 or not self.adaptive_d_cutoff > 0:
             raise ValueError("adaptive_beta must be >= 0 and adaptive_d_cutoff > 0 Hz")
+        if self.lead_speed is not None and not self.lead_speed > 0:
+            raise ValueError("lead_speed must be > 0 rad/s (or None = off)")
 
     @property
     def smoothing_mu(self) -> float:
@@ -145,8 +149,8 @@ class OnlineGenerator(Follower):
         self._renewal_knot = np.inf
         self._last_plan_t = -np.inf
         self._hold = None
-        self._speed = SpeedEstimator(config.adaptive_d_cutoff)
-        from uttg_collect.trajectory.one_euro import OneEuroFilter
+        # One Euro filter on the samples (its output is used only when adaptive_min_cutoff is set; its speed
+        # estimate also serves lead_speed)
         self._euro = OneEuroFilter(config.adaptive_min_cutoff or 1.0, config.adaptive_beta, config.adaptive_d_cutoff)
 
     # -- Follower hooks -------------------------------------------------------------------------
@@ -159,17 +163,15 @@ class OnlineGenerator(Follower):
         self._chasing = False
         self._renewal = np.inf
         self._last_plan_t = -np.inf
-        self._speed.reset()
         self._euro.reset()
         if self.predictor is not None:
             self.predictor.reset()
 
     def _push(self, t: float, q: np.ndarray) -> None:
-        self._speed.update(t, q)
-        if self.config.adaptive_min_cutoff is not None and self.config.adaptive_variant != "plan":
+        if self.config.adaptive_min_cutoff is not None or self.config.lead_speed is not None:
             filtered = self._euro(t, q)
-            if self.config.adaptive_variant == "filter":
-                q = filtered
+            if self.config.adaptive_min_cutoff is not None:
+                q = filtered  # a convex combination of clipped samples: within the position limits
         if self.predictor is not None:
             self.predictor.update(t, q)
         self._newest = (t, q)
@@ -291,7 +293,6 @@ class OnlineGenerator(Follower):
         if not self._fresh and (not cfg.replan_every_tick or t - self._last_plan_t < cfg.output_period - 1e-9):
             return
         self._fresh = False
-        since_last_plan = t - self._last_plan_t
         self._last_plan_t = t
         newest = self._newest[1]
         if cfg.grid_latency is not None:
@@ -322,17 +323,13 @@ class OnlineGenerator(Follower):
             else:
                 at = tk + cfg.horizon - cfg.spacing
             predicted = self._prediction(t, at)
+            if predicted is not None and cfg.lead_speed is not None:
+                predicted = newest + lead_factor(self._euro.speed, cfg.lead_speed) * (predicted - newest)
             targets[k] = newest if predicted is None else predicted
         q, qd, qdd = self._plan.state(t)
         if self._is_jump(q, newest):
             self._move_to(t, q, qd, qdd, newest)
             return
-        if cfg.adaptive_min_cutoff is not None and cfg.adaptive_variant != "filter":
-            if cfg.adaptive_variant == "planlag":
-                self._speed.speed = self._euro._dx
-            gain = adaptive_gain(self._speed.speed, since_last_plan, cfg.adaptive_min_cutoff, cfg.adaptive_beta)
-            prior = np.array([self._plan.state(tk)[0] for tk in times])
-            targets = prior + gain * (targets - prior)
         if cfg.reach_fraction is not None:
             reachable = self._within_reach(q, qd, times - t, targets, cfg.reach_fraction)
             # A pulled-back plan stops short of the target: keep re-planning (every output period) until

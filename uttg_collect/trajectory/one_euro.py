@@ -51,6 +51,11 @@ class OneEuroFilter:
         self._x: np.ndarray | None = None
         self._dx: np.ndarray | None = None
 
+    @property
+    def speed(self) -> np.ndarray | float:
+        """The low-passed speed estimate ``dx_hat`` [units/s] (0 before the second sample)."""
+        return 0.0 if self._dx is None else self._dx.copy()
+
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """The filtered value of sample ``x`` stamped ``t`` [s]; stamps must increase."""
         x = np.asarray(x, dtype=float)
