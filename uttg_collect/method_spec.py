@@ -90,6 +90,11 @@ ALIASES: tuple[Alias, ...] = (
     Alias("jerk", "generator", "use_jerk"),
     Alias("reach", "generator", "reach_fraction"),
     Alias("jump", "generator", "jump_periods"),
+    # speed-adaptive smoothing of the samples (docs/generator.md); for ``oneeuro`` the same keys are the
+    # filter's own arguments
+    Alias("min_cutoff", "generator", "adaptive_min_cutoff"),
+    Alias("beta", "generator", "adaptive_beta"),
+    Alias("d_cutoff", "generator", "adaptive_d_cutoff"),
     Alias("q", "predictor", "process_noise"),
     Alias("sigma_mrad", "predictor", "measurement_std", "mrad"),
     Alias("blend", "predictor", "blend_periods"),
@@ -200,8 +205,8 @@ def parse_params(base: str, params: list[str], spec: str) -> MethodSpec:
 
 def _resolve_key(key: str, groups: tuple[str, ...]) -> tuple[str, str, str | None] | None:
     alias = _BY_KEY.get(key)
-    if alias is not None:
-        return (alias.group, alias.field, alias.unit) if alias.group in groups else None
+    if alias is not None and alias.group in groups:
+        return alias.group, alias.field, alias.unit
     for group in groups:
         if key in field_types(group):
             return group, key, None

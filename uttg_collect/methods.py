@@ -22,6 +22,9 @@ name of ``GeneratorConfig`` / ``PredictorConfig`` / the One Euro filter, or one 
 ``jerk``        1/0: include jerk in time scaling (default 1)
 ``reach``       rapid mode: pull knot targets back to this fraction of what the limits can reach in time
 ``jump``        a target farther than this many input periods at full speed gets a stop-and-go quintic
+``min_cutoff``  speed-adaptive smoothing: One Euro on the samples, cutoff min_cutoff + beta x speed [Hz]
+                (``beta``, ``d_cutoff`` as in ``oneeuro``); ``lead_speed`` [rad/s]: predicted knots lead by
+                speed / (speed + lead_speed) of the prediction (see docs/generator.md)
 =============== ============================================================================
 """
 
@@ -49,24 +52,26 @@ __all__ = ["BASE_METHODS", "MODES", "PRESETS", "MethodSpec", "UnknownMethodError
 #: Tuned operating points (see docs/benchmarks.md), one typed spec each; retune by editing the values.
 PRESETS: dict[str, MethodSpec] = {
     # Smoothness first: knots on a grid 1.5 input periods after each sample, one predicted point, strong
-    # smoothing. (``jump_periods`` stays at its default: with 8 or 25 the scripted ALOHA operator's step-like
-    # gripper and arm targets went through the spline instead of a quintic, and 2 of 8 grasps failed.) A causal
-    # linear method cannot reach MAV 0.6x linear at <= linear's latency on human recordings
-    # (scripts/study_causal_bound.py), so this point trades latency for smoothness.
+    # smoothing, the samples speed-adaptively smoothed first (min_cutoff 1 Hz, beta 256: encoder-tick flicker
+    # at rest is filtered, motion hardly lagged). (``jump_periods`` stays at its default: with 8 or 25 the
+    # scripted ALOHA operator's step-like gripper and arm targets went through the spline instead of a
+    # quintic, and 2 of 8 grasps failed.)
     "uttg-smooth": MethodSpec(
         "uttg-rapid+kf",
         generator={"grid_latency": periods(1.5), "prediction_horizon": periods(0), "prediction_points": 1,
-                   "mu": 0.5, "replan_every_tick": False, "reach_fraction": 0.9},
+                   "mu": 0.5, "replan_every_tick": False, "reach_fraction": 0.9,
+                   "adaptive_min_cutoff": 1.0, "adaptive_beta": 256.0},
         predictor={"process_noise": 2.0},
     ),
-    # Latency first: knots one input period after each sample, led by the predictor by the same amount,
-    # light smoothing. (Knots half a period out with two predicted points reached 14 ms at 25 Hz, but at
-    # 50 Hz their 10 ms horizon left no room to brake and the error grew to ~90 mrad: this one holds from
-    # 10 to 50 Hz.)
+    # Latency first: knots one input period after each sample, three predicted points leading by 1.25 input
+    # periods with a light weight, light smoothing, the same speed-adaptive smoothing of the samples (it keeps
+    # the predictor from extrapolating encoder ticks). (Knots half a period out reached 14 ms at 25 Hz, but at
+    # 50 Hz their 10 ms horizon left no room to brake and the error grew to ~90 mrad.)
     "uttg-fast": MethodSpec(
         "uttg-rapid+kf",
-        generator={"grid_latency": periods(1), "prediction_horizon": periods(1), "prediction_points": 1,
-                   "mu": 0.8, "replan_every_tick": False, "reach_fraction": 0.9},
+        generator={"grid_latency": periods(1), "prediction_horizon": periods(1.25), "prediction_points": 3,
+                   "prediction_weight": 0.05, "mu": 0.8, "replan_every_tick": False, "reach_fraction": 0.9,
+                   "adaptive_min_cutoff": 1.0, "adaptive_beta": 256.0},
         predictor={"process_noise": 5.0},
     ),
 }

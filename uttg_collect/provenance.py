@@ -7,6 +7,7 @@ import functools
 import importlib.metadata
 import subprocess
 from pathlib import Path
+from typing import TypedDict
 
 DISTRIBUTION = "lerobot_teleoperator_uttg"
 TRACKED = ("lerobot", "mujoco", "placo", "numpy", "scipy", "filterpy")
@@ -28,8 +29,17 @@ def _git(*args: str) -> str | None:
     return out.stdout.strip()
 
 
+class Software(TypedDict):
+    """What :func:`software` returns (stored as an episode's ``software``)."""
+
+    uttg_collect: str | None  # the distribution's version
+    git_commit: str | None
+    git_dirty: bool | None
+    packages: dict[str, str | None]  # version of each of TRACKED, None when not installed
+
+
 @functools.cache
-def software() -> dict[str, object]:
+def software() -> Software:
     """``{"uttg_collect": version, "git_commit": sha or None, "git_dirty": bool or None, "packages": {...}}``.
 
     The commit is read only when the package runs from a git checkout of itself (a wheel install has none).

@@ -7,10 +7,15 @@ import json
 import logging
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uttg_collect.cli.common import non_negative, rate
+
+if TYPE_CHECKING:
+    from uttg_collect.evaluation.recording import Episode
+    from uttg_collect.evaluation.stream import InputStream
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +73,16 @@ def _native_rate(episodes: list) -> float:
     return float(1.0 / np.median(steps)) if steps.size else float("inf")
 
 
+def _check_rate_in(rate_in: float, loaded: list) -> None:
+    """``ConfigError`` when ``rate_in`` is above the recording's own rate."""
+    from uttg_collect.errors import ConfigError
+
+    native = _native_rate(loaded)
+    if rate_in > native * 1.001:
+        raise ConfigError(f"--rate-in {rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
+                          f"give at most {native:.4g}")
+
+
 def run(args: argparse.Namespace) -> int:
     from uttg_collect.cli.common import dry_run_method, fail
     from uttg_collect.cli.record_args import check_npz
@@ -81,7 +96,9 @@ def run(args: argparse.Namespace) -> int:
 
     prog = "uttg-evaluate stream"
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    inputs, ik_summary = None, {}
+    episodes: list[Episode]
+    inputs: dict[int, InputStream] | None = None
+    ik_summary: dict[str, Any] = {}
     try:
         if not methods:
             raise ConfigError("--methods is empty; give a comma-separated list such as zoh,linear,uttg-smooth")
@@ -94,17 +111,14 @@ def run(args: argparse.Namespace) -> int:
             dry_run_method(m, limits, args.rate_in, args.rate_out, robot.actuator_groups, robot.home_action)
         check_npz("--input", args.input)
         wanted = _parse_episodes(args.episodes)
-        pose_file = is_pose_file(args.input)
-        loaded = load_pose_stream(args.input, args.input_rate) if pose_file else load_joint_stream(args.input,
-                                                                                                 args.input_rate)
-        native = _native_rate(loaded)
-        if args.rate_in > native * 1.001:
-            raise ConfigError(f"--rate-in {args.rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
-                              f"give at most {native:.4g}")
-        if pose_file:
-            episodes, inputs, ik_summary = solve_episodes(robot, select_episodes(loaded, wanted), args.rate_in)
+        if is_pose_file(args.input):
+            pose_episodes = load_pose_stream(args.input, args.input_rate)
+            _check_rate_in(args.rate_in, pose_episodes)
+            episodes, inputs, ik_summary = solve_episodes(robot, select_episodes(pose_episodes, wanted), args.rate_in)
         else:
-            episodes = select_episodes(loaded, wanted)
+            joint_episodes = load_joint_stream(args.input, args.input_rate)
+            _check_rate_in(args.rate_in, joint_episodes)
+            episodes = select_episodes(joint_episodes, wanted)
     except (UnknownMethodError, RecordingError, KinematicsError, ConfigError) as err:
         return fail(prog, err)
     except (ValueError, KeyError, OSError) as err:  # a file whose arrays do not fit the layout
@@ -140,16 +154,16 @@ def run(args: argparse.Namespace) -> int:
         if args.json:
             Path(args.json).write_text(json.dumps(record, indent=2))
     if args.dump:
-        arrays = {}
-        for (method, ep), out in bench.outputs.items():
-            arrays[f"out_t__{method}__{ep}"] = out.times
-            arrays[f"out_q__{method}__{ep}"] = out.positions
+        arrays: dict[str, np.ndarray] = {}
+        for (method, index), out in bench.outputs.items():
+            arrays[f"out_t__{method}__{index}"] = out.times
+            arrays[f"out_q__{method}__{index}"] = out.positions
         for ep in episodes:
             arrays[f"ref_t__{ep.index}"] = ep.times
             arrays[f"ref_q__{ep.index}"] = ep.values
             arrays[f"in_t__{ep.index}"] = bench.inputs[ep.index].stamps
             arrays[f"in_q__{ep.index}"] = bench.inputs[ep.index].values
-        np.savez_compressed(args.dump, **arrays)
+        np.savez_compressed(args.dump, allow_pickle=False, **arrays)  # numbers only
         log.info("raw outputs written to %s", args.dump)
     if args.plot:
         from uttg_collect.evaluation.plots import plot_stream

@@ -26,6 +26,14 @@ import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from uttg_collect.cli.record_config import Resolved
+    from uttg_collect.dataset.writer import DatasetRecorder
+    from uttg_collect.pipeline.recorder_process import RecorderProcess
+    from uttg_collect.pipeline.rig import Rig
+    from uttg_collect.pipeline.session import RecordingSession, SessionSummary
 
 logger = logging.getLogger("uttg_collect.record")
 
@@ -71,7 +79,10 @@ def parse_config(argv: list[str]):
         sys.stdout.write(record_args.help_text(__doc__ or ""))
         raise SystemExit(0)
     flag, config_path, args = record_args.split_config_arg(argv)
-    config_text = record_args.read_config_file(flag, config_path) if config_path else ""
+    config_text = ""
+    if config_path:
+        assert flag is not None  # split_config_arg gives a path only with the flag that named it
+        config_text = record_args.read_config_file(flag, config_path)
     wants_leader = record_args.source_type(args, config_text) == "leader"
     wants_plugins = wants_leader or any("discover_packages_path" in a for a in args)
     if wants_leader:
@@ -146,9 +157,13 @@ class _Run:
     """What a recording run has built so far: closed in any case, summarized in any case."""
 
     def __init__(self) -> None:
-        self.res = self.rig = self.recorder = self.listener = self.session = None
-        self.closed_recorder = None
-        self.summary = None
+        self.res: Resolved | None = None
+        self.rig: Rig | None = None
+        self.recorder: DatasetRecorder | RecorderProcess | None = None
+        self.listener: object | None = None  # a started key listener (``stop()``), see ``start_keyboard``
+        self.session: RecordingSession | None = None
+        self.closed_recorder: DatasetRecorder | RecorderProcess | None = None
+        self.summary: SessionSummary | None = None
         self.aborted = False
 
     def close(self) -> None:
@@ -258,16 +273,17 @@ def _record(cfg, res, events, run: _Run) -> int | None:
     if events.interrupted:
         return None  # interrupted while setting up: the summary says so
     display = None
+    recorder: DatasetRecorder | RecorderProcess
     try:
         if res.clock == "wall":  # render and write in a child process: keeps the servo's ticks on time
             from uttg_collect.pipeline.recorder_process import RecorderProcess
 
-            run.recorder = RecorderProcess(res.env, res.cameras, rig.render_config, spec, resume=cfg.resume,
-                                           display_names=names if cfg.display_data else None, nq=rig.env.model.nq)
+            recorder = run.recorder = RecorderProcess(
+                res.env, res.cameras, rig.render_config, spec, resume=cfg.resume,
+                display_names=names if cfg.display_data else None, nq=rig.env.model.nq)
         else:
-            run.recorder = DatasetRecorder(spec, resume=cfg.resume)
+            recorder = run.recorder = DatasetRecorder(spec, resume=cfg.resume)
             display = make_display(cfg.display_data, names)
-        recorder = run.recorder
         recorder.record_session({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "resume": cfg.resume,
                                  "first_episode": recorder.next_index, "config": _jsonable_config(cfg),
                                  **rig.describe()})

@@ -87,8 +87,8 @@ def _field_help(cls: type, name: str, flag: str) -> str:
 def _default(f: dataclasses.Field) -> Any:
     if f.default is not dataclasses.MISSING:
         return f.default
-    if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
-        return f.default_factory()  # type: ignore[misc]
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
     return None
 
 
@@ -116,7 +116,7 @@ def _walk(cls: type, prefix: str, group: str, out: list[Option]) -> None:
             for name, choice in choices.items():
                 doc = " ".join((choice.__doc__ or "").replace("``", "").split()).rstrip(".")
                 _walk(choice, flag + ".", f"--{flag}.type {name}" + (f" ({doc})" if doc else ""), out)
-        elif dataclasses.is_dataclass(tp):
+        elif isinstance(tp, type) and dataclasses.is_dataclass(tp):  # a class, not an instance: a type hint
             doc = tp.__doc__ or ""
             doc = "" if doc.startswith(tp.__name__ + "(") else " ".join(doc.replace("``", "").split()).rstrip(".")
             _walk(tp, flag + ".", group or flag + (f" ({doc})" if doc else ""), out)
@@ -289,7 +289,7 @@ def _source_owners(args: list[str]) -> dict[str, list[str]]:
 
 def draccus_message(err: BaseException, args: list[str] | None = None) -> str:
     """One line from a draccus / argparse error, naming the flag (and YAML key) it is about."""
-    cause = err
+    cause: BaseException | None = err
     while cause is not None:  # a settings class's own check (__post_init__), wrapped by draccus: its message
         if isinstance(cause, ConfigError):
             message = " ".join(str(cause).split())

@@ -114,7 +114,7 @@ def write_episode_record(root: Path, index: int, meta: EpisodeMeta | dict, array
     """Store episode ``index``'s metadata and arrays (see module docstring)."""
     json_path, npz_path = episode_paths(root, index)
     buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
+    np.savez_compressed(buffer, allow_pickle=False, **arrays)  # read back with allow_pickle=False
     write_atomic(npz_path, buffer.getvalue())
     typed = meta if isinstance(meta, EpisodeMeta) else EpisodeMeta.from_json(meta)
     typed.episode_index = index

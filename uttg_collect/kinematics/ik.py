@@ -114,7 +114,7 @@ class PoseIK:
         for k in self._model_cols:
             if not self._free[k]:
                 self._solver.mask_dof(robot.joint_names[k])  # a passive joint inside an EE chain: set, not solved
-        self._q = np.zeros(robot.num_joints)
+        self._q: np.ndarray = np.zeros(robot.num_joints)
         self._tasks = []
         for ee in robot.end_effectors:
             try:

@@ -214,7 +214,7 @@ def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
     return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=all(map(_is_scalar, data)))
 
 
-class _Section(dict):  # type: ignore[type-arg]
+class _Section(dict[str, Any]):
     """A top-level ``{key: value}``: always block style."""
 
 

@@ -115,7 +115,7 @@ class RobotConfig:
     @property
     def arm_joint_indices(self) -> tuple[int, ...]:
         """For each entry of :attr:`arm_indices`, the index of its joint in the joint vector."""
-        return tuple(self.joint_names.index(self.action[i].joint) for i in self.arm_indices)  # type: ignore[arg-type]
+        return tuple(self.joint_names.index(self.action[i].joint) for i in self.arm_indices)
 
     def gripper(self, name: str) -> GripperSpec:
         for g in self.grippers:

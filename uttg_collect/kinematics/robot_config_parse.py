@@ -152,9 +152,9 @@ def _parse_grippers(r: _Reader, raw: Any, joint_names: tuple[str, ...]) -> tuple
         opened = r.vector(item.get("open"), f"{key}.open", len(joints))
         if abs(opened[0] - closed[0]) < 1e-12:
             raise r.fail(f"{key}.open", "first joint's open and closed positions are equal; they define the scale")
-        for k in ("velocity", "acceleration", "jerk"):
-            if k not in item:
-                raise r.fail(f"{key}.{k}", "missing (normalized units per second, e.g. {value: 4.0, source: ...})")
+        for limit in ("velocity", "acceleration", "jerk"):
+            if limit not in item:
+                raise r.fail(f"{key}.{limit}", "missing (normalized units per second, e.g. {value: 4.0, source: ...})")
         grippers.append(GripperSpec(name, joints, closed, opened, r.limit(item["velocity"], f"{key}.velocity"),
                                     r.limit(item["acceleration"], f"{key}.acceleration"),
                                     r.limit(item["jerk"], f"{key}.jerk")))

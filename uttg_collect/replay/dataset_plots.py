@@ -143,7 +143,7 @@ def plot_overview(path: Path, report: DatasetReport) -> None:
     """Jerk RMS of each episode's action (log scale): flagged in red, failed as crosses, threshold dashed."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(max(6.0, 0.3 * report.num_episodes + 2), 3.6))
-    groups = {("kept", False): ([], []), ("flagged", False): ([], []), ("kept", True): ([], []),
+    groups: dict[tuple[str, bool], tuple[list[int], list[float]]] = {("kept", False): ([], []), ("flagged", False): ([], []), ("kept", True): ([], []),
               ("flagged", True): ([], [])}
     unreadable = []
     for q in report.episodes:

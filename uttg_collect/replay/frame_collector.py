@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from uttg_collect.pipeline.frames import Frame
 
 
+class VideoWriter(Protocol):
+    """What :class:`FrameCollector` writes images to (an ``envs.video.Mp4Writer``)."""
+
+    def write(self, frame: np.ndarray) -> None: ...
+
+
 class FrameCollector:
     """Collects ``Frame`` objects from the pipeline (or the playback loop); ``video`` gets ``camera``'s images."""
 
-    def __init__(self, video: object | None = None, camera: str | None = None) -> None:
+    def __init__(self, video: VideoWriter | None = None, camera: str | None = None) -> None:
         self.video = video  # an ``envs.video.Mp4Writer`` or None
         self.camera = camera
         self._states: list[np.ndarray] = []

@@ -41,7 +41,7 @@ class RobustScale:
     z: dict[int, float] = field(default_factory=dict)
 
 
-def robust_scale(values: dict[int, float], key: str, z_threshold: float) -> RobustScale | None:
+def robust_scale(values: dict[int, float | None], key: str, z_threshold: float) -> RobustScale | None:
     """Modified z-scores of ``log(values)``; None with fewer than :data:`MIN_EPISODES` positive values."""
     good = {i: float(v) for i, v in values.items() if v is not None and np.isfinite(v) and v > 0}
     if len(good) < MIN_EPISODES:
@@ -90,7 +90,7 @@ def flag_episodes(
         for key, label in ROUGHNESS_KEYS.items():
             scale = scales.get(key)
             z = scale.z.get(q.index) if scale else None
-            if z is not None and z > rules.z_threshold:
+            if scale is not None and z is not None and z > rules.z_threshold:
                 reasons.append(f"{label} outlier: {q.figures[key]:.3g} vs median {scale.median:.3g} (robust z {z:.1f})")
         if reasons:
             flags[q.index] = reasons

@@ -15,12 +15,17 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 import uttg_collect.envs  # noqa: F401  (selects the headless GL backend before MuJoCo is imported)
 from uttg_collect.pipeline.frame_pipe import FramePipe, FrameSnapshot
 from uttg_collect.pipeline.frames import FrameSchedule, FrameSink
+
+if TYPE_CHECKING:
+    from uttg_collect.envs.rendering import RenderConfig
+    from uttg_collect.envs.sim_env import MujocoTaskEnv
 
 #: render frames the playback may run ahead of the render thread
 QUEUE_FRAMES = 25
@@ -49,14 +54,14 @@ def action_commands(
 
 
 def play_commands(
-    env: object,
+    env: MujocoTaskEnv,
     commands: np.ndarray,
     rate_out: float,
     fps: float,
     n_frames: int,
     sink: FrameSink,
     cameras: Sequence[str] = (),
-    render_config: object | None = None,
+    render_config: RenderConfig | None = None,
 ) -> PlaybackOutcome:
     """Send ``commands[k]`` at ``k / rate_out`` to ``env`` (already reset); frames go to ``sink``."""
     dt = 1.0 / rate_out

@@ -112,6 +112,7 @@ class RecordedInputSource(Source):
             if rows.q is not None:
                 sample = Sample(t=float(rows.stamps[i]), t_arrival=float(rows.arrivals[i]), q=rows.q[i].copy(), seq=i)
             else:
+                assert rows.poses is not None  # the rows hold joints or poses
                 grip = None if rows.gripper is None else rows.gripper[i].copy()
                 sample = Sample(t=float(rows.stamps[i]), t_arrival=float(rows.arrivals[i]),
                                 poses=rows.poses[i].copy(), gripper=grip, seq=i)

@@ -88,8 +88,8 @@ def render_markdown(report: DatasetReport, plots: list[str], drop_command: str |
     for key, label in SUMMARY_ROWS.items():
         stat = s["figures"].get(key)
         if stat:
-            cells = " | ".join(f"{stat[k]:.4g}" for k in ("median", "mean", "min", "max"))
-            lines.append(f"| {label} | {cells} |")
+            stats = " | ".join(f"{stat[k]:.4g}" for k in ("median", "mean", "min", "max"))
+            lines.append(f"| {label} | {stats} |")
     lines += ["", "## Episodes", "", "| episode | " + " | ".join(h for h, _ in COLUMNS.values()) + " |",
               "|---:|" + "---:|" * len(COLUMNS)]
     for q in report.episodes:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -32,8 +33,8 @@ class JointMapEntry:
 
 
 def _value(reading: Mapping[str, object], key: str) -> float:
-    value = reading[key]
-    value = float(value.item() if hasattr(value, "item") else value)  # numpy / 0-d torch values
+    raw: Any = reading[key]  # a number, a numpy scalar or a 0-d torch tensor (LeRobot's action dict is untyped)
+    value = float(raw.item() if hasattr(raw, "item") else raw)
     if not math.isfinite(value):
         raise ValueError(f"leader reading {key!r} is {value}")
     return value

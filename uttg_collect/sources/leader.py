@@ -94,10 +94,12 @@ class LeaderSource(Source):
         period = 1.0 / self.rate_hz
         next_time = time.perf_counter()
         errors = 0
+        teleop = self.teleop
+        assert teleop is not None, "start() creates the teleoperator before polling"
         while self._running:
             before = self.context.now()
             try:
-                reading = self.teleop.get_action()
+                reading = teleop.get_action()
             except Exception as err:  # noqa: BLE001 - any device error counts; too many in a row is fatal
                 errors += 1
                 self.count("read_errors")

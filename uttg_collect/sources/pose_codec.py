@@ -162,6 +162,7 @@ def _number(value: object, what: str) -> float:
     try:
         x = float(value)
     except OverflowError:  # a JSON integer beyond the double range
+        assert isinstance(value, int)  # float(a float) does not overflow
         raise DatagramError("non_finite",
                             f"{what}: an integer of {value.bit_length()} bits does not fit a double") from None
     if not math.isfinite(x):

@@ -252,7 +252,7 @@ class PoseStreamSource(Source):
             return Workspace(np.zeros((context.num_end_effectors, 3)), np.full(context.num_end_effectors, radius))
         centers = np.stack([r.center for r in reaches])
         if self.workspace_radius_m is not None:
-            radii = np.full(len(reaches), self.workspace_radius_m)
+            radii: np.ndarray = np.full(len(reaches), self.workspace_radius_m)
         else:
             radii = np.array([r.reach for r in reaches]) + self.workspace_margin_m
         logger.info("pose_stream: TCP targets farther than %s m from their arm's base are rejected",
@@ -335,9 +335,10 @@ class PoseStreamSource(Source):
                 run.advance(seq, t, arrival)
                 self._run_length += 1
             else:
-                self._run, self._run_length = _Track.start(seq, t, arrival), 1
+                run = _Track.start(seq, t, arrival)
+                self._run, self._run_length = run, 1
             if self._run_length >= RESYNC_COUNT:
-                self._start_track(self._run, seq, t, arrival, poses, gripper, resync=True)
+                self._start_track(run, seq, t, arrival, poses, gripper, resync=True)
                 return
         self._drop(misfit, f"seq {seq}, t {t:.6g} s against the stream's seq {track.seq}, t {track.t:.6g} s")
 

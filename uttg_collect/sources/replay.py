@@ -40,9 +40,9 @@ class ReplaySource(Source):
         self.delay_s = delay_ms * 1e-3
         self.jitter_s = jitter_ms * 1e-3
         self.use_recorded_scene = use_recorded_scene
-        self._stamps = np.zeros(0)
-        self._arrivals = np.zeros(0)
-        self._values = np.zeros((0, 0))
+        self._stamps: np.ndarray = np.zeros(0)
+        self._arrivals: np.ndarray = np.zeros(0)
+        self._values: np.ndarray = np.zeros((0, 0))
         self._next = 0
 
     @property

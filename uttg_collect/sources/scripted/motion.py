@@ -87,13 +87,13 @@ def blend(start: Keyframe, goal: Keyframe, s: float) -> Keyframe:
 
 def frame_from_axes(x: np.ndarray | list[float], y: np.ndarray | list[float], position: np.ndarray) -> np.ndarray:
     """4x4 pose whose rotation has columns x, y, x × y (x, y orthonormalized) at ``position``."""
-    x = np.asarray(x, dtype=float)
-    x = x / np.linalg.norm(x)
-    y = np.asarray(y, dtype=float)
-    y = y - x * float(x @ y)
-    y = y / np.linalg.norm(y)
+    u = np.asarray(x, dtype=float)
+    u = u / np.linalg.norm(u)
+    v = np.asarray(y, dtype=float)
+    v = v - u * float(u @ v)
+    v = v / np.linalg.norm(v)
     pose = np.eye(4)
-    pose[:3, 0], pose[:3, 1], pose[:3, 2] = x, y, np.cross(x, y)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2] = u, v, np.cross(u, v)
     pose[:3, 3] = position
     return pose
 

@@ -47,8 +47,8 @@ class HumanNoise:
         self.config = config
         self.rng = rng
         self._n = num_end_effectors
-        self._drift = np.zeros((num_end_effectors, 3))
-        self._rot_drift = np.zeros((num_end_effectors, 3))
+        self._drift: np.ndarray = np.zeros((num_end_effectors, 3))
+        self._rot_drift: np.ndarray = np.zeros((num_end_effectors, 3))
         self._last_t: float | None = None
         if config.drift_mm > 0:
             self._drift = rng.normal(0.0, config.drift_mm * 1e-3, (num_end_effectors, 3))

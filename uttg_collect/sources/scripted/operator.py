@@ -117,7 +117,7 @@ class ScriptedSource(Source):
             self._done = True
             return
         phase = self._phases[self._phase_index]
-        self._goal = phase.goal(self._scene, self._current)
+        self._goal: Keyframe = phase.goal(self._scene, self._current)
         self._grip_start = self._grips[-1] if self._grips else self._current.gripper
         self._phase_start = t
         self._phase_end = t + phase.duration * self._noise.pace()
