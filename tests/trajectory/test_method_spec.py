@@ -23,9 +23,9 @@ def test_presets_are_typed_specs_of_generator_and_predictor_fields():
         assert parse_method(name) == preset
 
 
-def test_a_preset_means_what_its_old_spec_string_meant():
-    old = "uttg-rapid+kf:grid_periods=1.5:horizon_periods=0:points=1:mu=0.5:q=2:tick=0:reach=0.9"
-    assert parse_method(old) == PRESETS["uttg-smooth"]
+def test_a_preset_means_what_its_spec_string_says():
+    written = "uttg-rapid+kf:grid_periods=1.5:horizon_periods=0:points=1:mu=0.5:q=2:tick=0:reach=0.9:min_cutoff=1:beta=256"
+    assert parse_method(written) == PRESETS["uttg-smooth"]
     follower = make_follower("uttg-smooth", JointLimits.unlimited(2), 25.0, 200.0)
     assert follower.config.grid_latency == pytest.approx(1.5 / 25.0)
     assert follower.config.prediction_horizon == 0.0 and follower.config.replan_every_tick is False
