@@ -35,8 +35,10 @@ from uttg_collect.pipeline.planner import SAMPLE_ERRORS, Planner, PlannerSpec
 logger = logging.getLogger(__name__)
 
 SLOTS = 1024
-#: scheduling niceness of the planner process
-NICE = 5
+#: scheduling niceness of the planner process: the same as the servo's. At 5 it starved whenever other
+#: processes kept both cores busy (load ~3.5 on 2 cores, 2026-12-17: the command lagged the operator by 200 ms
+#: and came to rest between plans); the servo thread still wins its wake-ups, it sleeps almost all the time
+NICE = 0
 
 
 class PlannerProcessError(UttgError, RuntimeError):
@@ -52,8 +54,9 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
     """Child entry point (see module docstring)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when to stop (it sends "quit")
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    with contextlib.suppress(OSError):
-        os.nice(NICE)  # its lookahead absorbs delays; the servo thread must win the CPU when it wakes
+    if NICE:
+        with contextlib.suppress(OSError):
+            os.nice(NICE)
     shm = shared_memory.SharedMemory(name=shm_name)
     board_shm = shared_memory.SharedMemory(name=board_name)
     width = spec.limits.num_joints
