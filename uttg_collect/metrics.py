@@ -72,6 +72,38 @@ def latency(
     )
 
 
+def feasible_samples(ref_t: np.ndarray, ref_q: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
+    """``(len(ref_t),)`` bool: samples where the reference moves within ``velocity`` and ``acceleration`` on every joint.
+
+    Why: a robot held to its limits must lag an operator who moves faster; that lag is the limit's, not the
+    method's. Velocity and acceleration are the central first and second divided differences of the samples
+    (exact for quadratics, non-uniform stamps allowed); the first and last sample have no stencil and count
+    as infeasible.
+    """
+    t = np.asarray(ref_t, dtype=float)
+    q = np.asarray(ref_q, dtype=float)
+    ok = np.zeros(len(t), dtype=bool)
+    if len(t) < 3:
+        return ok
+    h0 = (t[1:-1] - t[:-2])[:, None]
+    h1 = (t[2:] - t[1:-1])[:, None]
+    d0 = (q[1:-1] - q[:-2]) / h0
+    d1 = (q[2:] - q[1:-1]) / h1
+    vel = (d0 * h1 + d1 * h0) / (h0 + h1)  # the derivative of the parabola through the three samples
+    acc = 2.0 * (d1 - d0) / (h0 + h1)
+    ok[1:-1] = np.all(np.abs(vel) <= velocity, axis=1) & np.all(np.abs(acc) <= acceleration, axis=1)
+    return ok
+
+
+def masked_error(
+    out_t: np.ndarray, out_q: np.ndarray, ref_t: np.ndarray, ref_q: np.ndarray, lag: float, mask: np.ndarray
+) -> float:
+    """Mean ``|y(t_i + lag) - u_i|`` over the samples in ``mask`` (NaN when none is)."""
+    if not np.any(mask):
+        return float("nan")
+    return float(tracking_error_at_lag(out_t, out_q, ref_t[mask], ref_q[mask], lag).mean())
+
+
 def limit_violations(y: np.ndarray, dt: float, limits: JointLimits, rel_tol: float = 1e-6) -> int:
     """Samples x joints where position, velocity, acceleration or jerk (finite differences) exceed the limits."""
     tol = 1.0 + rel_tol

@@ -23,14 +23,29 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help=".npz with timestamp (N,) and action (N, J) joint targets, or pose (N, [2,] 4, 4) "
                         "[+ gripper (N, [2])] end-effector targets solved through IK; optional episode_index")
     p.add_argument("--robot", default="aloha", help="robot name (aloha, franka) or parameter file path")
-    p.add_argument("--rate-in", type=rate, default=25.0,
-                   help="input rate the methods see [Hz]; > 0 and at most the recording's own rate")
+    p.add_argument("--condition", default="clean",
+                   help="input condition: clean, leader-usb (joints), phone-wifi, vr-wifi, vision-hand (poses "
+                        "through IK); the flags below override its numbers (docs/benchmarks.md)")
+    p.add_argument("--rate-in", type=rate, default=None,
+                   help="input rate the methods see [Hz]; default the condition's device rate, else 25; joint "
+                        "conditions at most the recording's own rate")
     p.add_argument("--rate-out", type=rate, default=200.0, help="output (servo) rate [Hz]; >= --rate-in")
     p.add_argument("--input-rate", type=rate, default=None, help="native rate when the file has no timestamp")
     p.add_argument("--methods", default=DEFAULT_METHODS, help="comma-separated; parameters as name:key=value")
     p.add_argument("--episodes", default=None, help="comma-separated episode positions (0-based), default all")
-    p.add_argument("--delay-ms", type=non_negative, default=0.0, help="transport delay added to every input")
-    p.add_argument("--jitter-ms", type=non_negative, default=0.0, help="uniform arrival jitter (+-) added to every input")
+    p.add_argument("--delay-ms", type=non_negative, default=None,
+                   help="constant delay from sample to method [ms]; replaces the condition's (clean: 0)")
+    p.add_argument("--jitter-ms", type=non_negative, default=0.0,
+                   help="clean only: uniform arrival jitter (+-) added to every input [ms]")
+    p.add_argument("--jitter", default=None,
+                   help="random extra delay: none | uniform:ms=W | lognormal:median=M:p99=P [ms]")
+    p.add_argument("--loss", default=None, help="Gilbert-Elliott loss: RATE or RATE:MEAN_BURST (messages), e.g. 0.01:4")
+    p.add_argument("--stamps", choices=("sender", "arrival"), default=None,
+                   help="time stamps the method gets: the device's (sender) or the reader's clock on receipt")
+    p.add_argument("--noise-mrad", type=non_negative, default=None, help="joint conditions: Gaussian noise per arm joint")
+    p.add_argument("--noise-mm", type=non_negative, default=None, help="pose conditions: Gaussian noise per axis [mm]")
+    p.add_argument("--noise-deg", type=non_negative, default=None, help="pose conditions: rotation noise per axis [deg]")
+    p.add_argument("--seed", type=int, default=None, help="seed of the condition's random draws (default 0)")
     p.add_argument("--json", default=None, help="write the JSON result to this file ('-' = stdout)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: reference, input and outputs for one joint")
     p.add_argument("--plot-joint", type=int, default=1, help="joint index for --plot")
@@ -68,11 +83,42 @@ def _native_rate(episodes: list) -> float:
     return float(1.0 / np.median(steps)) if steps.size else float("inf")
 
 
+def _condition(args: argparse.Namespace):
+    """The condition named by ``--condition`` with every explicit flag applied (``ConditionError`` if they clash)."""
+    from uttg_collect.evaluation.conditions import ConditionError, parse_loss, resolve_condition
+    from uttg_collect.evaluation.conditions.network import parse_jitter
+
+    overrides: dict = {"noise_mrad": args.noise_mrad, "noise_mm": args.noise_mm, "noise_deg": args.noise_deg,
+                       "stamps": args.stamps, "seed": args.seed,
+                       "delay_s": None if args.delay_ms is None else args.delay_ms / 1000.0}
+    if args.jitter is not None:
+        try:
+            overrides["jitter"] = parse_jitter(args.jitter)
+        except ValueError as err:
+            raise ConditionError(f"--jitter: {err}") from None
+    if args.loss is not None:
+        overrides["loss"], overrides["loss_burst"] = parse_loss(args.loss)
+    cond = resolve_condition(args.condition, **overrides)
+    if args.jitter_ms and not cond.is_clean:
+        raise ConditionError(f"--jitter-ms is the clean stream's uniform +-jitter; with --condition {args.condition} "
+                             "or other condition flags give --jitter uniform:ms=W or --jitter lognormal:median=M:p99=P")
+    return cond
+
+
+def _condition_record(cond) -> dict:
+    import dataclasses
+
+    record = dataclasses.asdict(cond)
+    record["jitter"] = cond.jitter.describe()
+    return record
+
+
 def run(args: argparse.Namespace) -> int:
     from uttg_collect.cli.common import dry_run_method, fail
     from uttg_collect.cli.record_args import check_npz
     from uttg_collect.errors import ConfigError
-    from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream, solve_episodes
+    from uttg_collect.evaluation.conditions.streams import joint_condition_inputs, pose_condition_inputs
+    from uttg_collect.evaluation.pose_inputs import PoseEpisode, is_pose_file, load_pose_stream, solve_episodes
     from uttg_collect.evaluation.recording import RecordingError, load_joint_stream, select_episodes
     from uttg_collect.evaluation.stream import benchmark, check_rates
     from uttg_collect.kinematics.errors import KinematicsError
@@ -81,30 +127,43 @@ def run(args: argparse.Namespace) -> int:
 
     prog = "uttg-evaluate stream"
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    inputs, ik_summary = None, {}
+    inputs, truths, ik_summary = None, None, {}
     try:
+        cond = _condition(args)
+        rate_in = args.rate_in or cond.rate or 25.0
+        delay_s = cond.delay_s if cond.is_clean else 0.0  # other conditions carry their delay in the stream
         if not methods:
             raise ConfigError("--methods is empty; give a comma-separated list such as zoh,linear,uttg-smooth")
-        check_rates(args.rate_in, args.rate_out, args.delay_ms / 1000.0, args.jitter_ms / 1000.0)
+        check_rates(rate_in, args.rate_out, delay_s, args.jitter_ms / 1000.0)
         for m in methods:
             parse_method(m)
         robot = load_robot(args.robot)
         limits = robot.action_limits()
         for m in methods:  # every parameter checked (e.g. mu in (0, 1)) before any work or output
-            dry_run_method(m, limits, args.rate_in, args.rate_out, robot.actuator_groups, robot.home_action)
+            dry_run_method(m, limits, rate_in, args.rate_out, robot.actuator_groups, robot.home_action)
         check_npz("--input", args.input)
         wanted = _parse_episodes(args.episodes)
         pose_file = is_pose_file(args.input)
+        if pose_file and cond.space == "joint" and not cond.is_clean:
+            raise ConfigError(f"--condition {cond.name} degrades joints, but {args.input} holds poses; give a joint "
+                              "recording or a pose condition (phone-wifi, vr-wifi, vision-hand)")
         loaded = load_pose_stream(args.input, args.input_rate) if pose_file else load_joint_stream(args.input,
                                                                                                  args.input_rate)
         native = _native_rate(loaded)
-        if args.rate_in > native * 1.001:
-            raise ConfigError(f"--rate-in {args.rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
+        if cond.space == "joint" and rate_in > native * 1.001:
+            raise ConfigError(f"--rate-in {rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
                               f"give at most {native:.4g}")
-        if pose_file:
-            episodes, inputs, ik_summary = solve_episodes(robot, select_episodes(loaded, wanted), args.rate_in)
+        selected = select_episodes(loaded, wanted)
+        if cond.space == "pose":
+            if not pose_file:  # the FK pose stream of the joint recording (as scripts/make_pose_stream.py)
+                selected = _fk_pose_episodes(robot, selected, PoseEpisode)
+            episodes, inputs, truths, ik_summary = pose_condition_inputs(robot, selected, cond, rate_in)
+        elif pose_file:
+            episodes, inputs, ik_summary = solve_episodes(robot, selected, rate_in)
         else:
-            episodes = select_episodes(loaded, wanted)
+            episodes = selected
+            if not cond.is_clean:
+                inputs, truths = joint_condition_inputs(episodes, cond, rate_in, np.asarray(robot.arm_indices))
     except (UnknownMethodError, RecordingError, KinematicsError, ConfigError) as err:
         return fail(prog, err)
     except (ValueError, KeyError, OSError) as err:  # a file whose arrays do not fit the layout
@@ -118,25 +177,29 @@ def run(args: argparse.Namespace) -> int:
         return 2
     joints = np.asarray(robot.arm_indices)
     bench = benchmark(
-        episodes, methods, args.rate_in, args.rate_out, limits, joints,
-        args.delay_ms / 1000.0, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
-        groups=robot.actuator_groups, inputs=inputs,
+        episodes, methods, rate_in, args.rate_out, limits, joints,
+        delay_s, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
+        groups=robot.actuator_groups, inputs=inputs, truths=truths,
     )
+    if inputs is not None and "inputs_delivered" not in ik_summary and truths is not None:
+        sent = sum(len(truths[ep.index][0]) for ep in episodes)
+        ik_summary["inputs_delivered"] = sum(len(inputs[ep.index].stamps) for ep in episodes) / max(sent, 1)
     for result in bench.results.values():
         result.update(ik_summary)
     record = {
-        "rate_in": args.rate_in,
+        "rate_in": rate_in,
         "rate_out": args.rate_out,
         "robot": robot.name,
-        "delay_ms": args.delay_ms,
+        "delay_ms": 1000.0 * cond.delay_s,
         "jitter_ms": args.jitter_ms,
+        "condition": _condition_record(cond),
         "joints": [robot.action_names[i] for i in joints],
         "results": bench.results,
     }
     if args.json == "-":
         print(json.dumps(record, indent=2))
     else:
-        print(_table(bench.results, args.rate_in, args.rate_out))
+        print(_table(bench.results, rate_in, args.rate_out))
         if args.json:
             Path(args.json).write_text(json.dumps(record, indent=2))
     if args.dump:
@@ -161,3 +224,13 @@ def run(args: argparse.Namespace) -> int:
                     robot.action_names[args.plot_joint])
         log.info("plot written to %s", args.plot)
     return 0
+
+
+def _fk_pose_episodes(robot, episodes: list, pose_episode) -> list:
+    """End-effector poses of each joint episode (FK of the in-limit joints) with its gripper values."""
+    from uttg_collect.kinematics.fk import ForwardKinematics
+
+    fk, clip = ForwardKinematics(robot), robot.action_limits().clip_position
+    grip = list(robot.gripper_indices)
+    return [pose_episode(ep.index, ep.times, fk.from_action(np.array([clip(a)[0] for a in ep.values])),
+                         ep.values[:, grip] if grip else None) for ep in episodes]

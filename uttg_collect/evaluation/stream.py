@@ -104,6 +104,8 @@ class EpisodeScore:
     latency_ms: float
     tracking_error: float
     tracking_error_lag0: float
+    tracking_error_feasible: float  # over reference samples the robot's velocity/acceleration can follow
+    tracking_error_lag0_feasible: float
     max_error: float
     limit_violations: int
     nonfinite: int
@@ -127,13 +129,18 @@ def score_run(
     in_window = (run.times >= lo) & (run.times <= hi)
     y = run.positions[in_window][:, joints]
     ref_mask = (ref_t >= lo) & (ref_t + MAX_LAG_S <= hi)
-    lat = metrics.latency(run.times[in_window], y, ref_t[ref_mask], ref_q[ref_mask][:, joints], max_lag=MAX_LAG_S)
+    out_t, r_t, r_q = run.times[in_window], ref_t[ref_mask], ref_q[ref_mask][:, joints]
+    lat = metrics.latency(out_t, y, r_t, r_q, max_lag=MAX_LAG_S)
+    feasible = metrics.feasible_samples(ref_t, ref_q[:, joints], limits.velocity[joints],
+                                        limits.acceleration[joints])[ref_mask]
     return EpisodeScore(
         mav=metrics.mav(y, dt),
         jerk_rms=metrics.jerk_rms(y, dt),
         latency_ms=1000.0 * lat.latency,
         tracking_error=lat.error,
         tracking_error_lag0=lat.error_lag0,
+        tracking_error_feasible=metrics.masked_error(out_t, y, r_t, r_q, lat.latency, feasible),
+        tracking_error_lag0_feasible=metrics.masked_error(out_t, y, r_t, r_q, 0.0, feasible),
         max_error=lat.max_error,
         limit_violations=metrics.limit_violations(run.positions, dt, limits),
         nonfinite=metrics.nonfinite(run.positions),
@@ -145,6 +152,10 @@ def summarize(scores: list[EpisodeScore], plan_seconds: list[np.ndarray], episod
     def mean(key: str) -> float:
         return float(np.mean([getattr(s, key) for s in scores]))
 
+    def nanmean(key: str) -> float:  # an episode without a feasible sample has no value, not a zero
+        values = np.array([getattr(s, key) for s in scores])
+        return float(values[np.isfinite(values)].mean()) if np.isfinite(values).any() else float("nan")
+
     plans = np.concatenate(plan_seconds) if plan_seconds else np.zeros(0)
     return {
         "mav": mean("mav"),
@@ -152,6 +163,8 @@ def summarize(scores: list[EpisodeScore], plan_seconds: list[np.ndarray], episod
         "latency_ms": mean("latency_ms"),
         "tracking_error": mean("tracking_error"),
         "tracking_error_lag0": mean("tracking_error_lag0"),
+        "tracking_error_feasible": nanmean("tracking_error_feasible"),
+        "tracking_error_lag0_feasible": nanmean("tracking_error_lag0_feasible"),
         "max_error": float(max(s.max_error for s in scores)),
         "limit_violations": int(sum(s.limit_violations for s in scores)),
         "nonfinite": int(sum(s.nonfinite for s in scores)),
@@ -195,10 +208,14 @@ def benchmark(
     progress: bool = False,
     groups: list | None = None,
     inputs: dict[int, InputStream] | None = None,
+    truths: dict[int, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> StreamBenchmark:
     """Run each method on each episode (``Episode`` objects with ``index``, ``times``, ``values``).
 
     ``inputs`` (per episode index) replaces the default re-sampling, e.g. for IK-solved pose streams.
+    ``truths`` (per episode index, ``(times, values)``) are the true operator samples to score against when
+    the inputs' own stamps are not the truth (arrival stamps, noise, loss); default: the recording at the
+    inputs' stamps.
     """
     from tqdm import tqdm
 
@@ -219,8 +236,11 @@ def benchmark(
             start = limits.clip_position(ep.values[0])[0]
             stream = inputs[ep.index]
             run = run_follower(follower, stream, rate_out, start, float(ep.times[-1]))
-            truth = reference_at(ep.times, ep.values, stream.stamps)
-            scores.append(score_run(run, stream.stamps, truth, rate_out, limits, joints))
+            if truths is None:
+                ref_t, ref_q = stream.stamps, reference_at(ep.times, ep.values, stream.stamps)
+            else:
+                ref_t, ref_q = truths[ep.index]
+            scores.append(score_run(run, ref_t, ref_q, rate_out, limits, joints))
             plans.append(run.plan_seconds)
             outputs[(method, ep.index)] = run
             bar.update(1)
