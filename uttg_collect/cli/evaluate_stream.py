@@ -117,8 +117,8 @@ def run(args: argparse.Namespace) -> int:
     from uttg_collect.cli.common import dry_run_method, fail
     from uttg_collect.cli.record_args import check_npz
     from uttg_collect.errors import ConfigError
-    from uttg_collect.evaluation.conditions.streams import joint_condition_inputs, pose_condition_inputs
-    from uttg_collect.evaluation.pose_inputs import PoseEpisode, is_pose_file, load_pose_stream, solve_episodes
+    from uttg_collect.evaluation.conditions.prepare import prepare
+    from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream
     from uttg_collect.evaluation.recording import RecordingError, load_joint_stream, select_episodes
     from uttg_collect.evaluation.stream import benchmark, check_rates
     from uttg_collect.kinematics.errors import KinematicsError
@@ -144,26 +144,14 @@ def run(args: argparse.Namespace) -> int:
         check_npz("--input", args.input)
         wanted = _parse_episodes(args.episodes)
         pose_file = is_pose_file(args.input)
-        if pose_file and cond.space == "joint" and not cond.is_clean:
-            raise ConfigError(f"--condition {cond.name} degrades joints, but {args.input} holds poses; give a joint "
-                              "recording or a pose condition (phone-wifi, vr-wifi, vision-hand)")
         loaded = load_pose_stream(args.input, args.input_rate) if pose_file else load_joint_stream(args.input,
                                                                                                  args.input_rate)
         native = _native_rate(loaded)
         if cond.space == "joint" and rate_in > native * 1.001:
             raise ConfigError(f"--rate-in {rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
                               f"give at most {native:.4g}")
-        selected = select_episodes(loaded, wanted)
-        if cond.space == "pose":
-            if not pose_file:  # the FK pose stream of the joint recording (as scripts/make_pose_stream.py)
-                selected = _fk_pose_episodes(robot, selected, PoseEpisode)
-            episodes, inputs, truths, ik_summary = pose_condition_inputs(robot, selected, cond, rate_in)
-        elif pose_file:
-            episodes, inputs, ik_summary = solve_episodes(robot, selected, rate_in)
-        else:
-            episodes = selected
-            if not cond.is_clean:
-                inputs, truths = joint_condition_inputs(episodes, cond, rate_in, np.asarray(robot.arm_indices))
+        prepared = prepare(robot, select_episodes(loaded, wanted), pose_file, cond, rate_in)
+        episodes, inputs, truths, ik_summary = prepared.episodes, prepared.inputs, prepared.truths, prepared.summary
     except (UnknownMethodError, RecordingError, KinematicsError, ConfigError) as err:
         return fail(prog, err)
     except (ValueError, KeyError, OSError) as err:  # a file whose arrays do not fit the layout
@@ -181,9 +169,6 @@ def run(args: argparse.Namespace) -> int:
         delay_s, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
         groups=robot.actuator_groups, inputs=inputs, truths=truths,
     )
-    if inputs is not None and "inputs_delivered" not in ik_summary and truths is not None:
-        sent = sum(len(truths[ep.index][0]) for ep in episodes)
-        ik_summary["inputs_delivered"] = sum(len(inputs[ep.index].stamps) for ep in episodes) / max(sent, 1)
     for result in bench.results.values():
         result.update(ik_summary)
     record = {
@@ -225,12 +210,3 @@ def run(args: argparse.Namespace) -> int:
         log.info("plot written to %s", args.plot)
     return 0
 
-
-def _fk_pose_episodes(robot, episodes: list, pose_episode) -> list:
-    """End-effector poses of each joint episode (FK of the in-limit joints) with its gripper values."""
-    from uttg_collect.kinematics.fk import ForwardKinematics
-
-    fk, clip = ForwardKinematics(robot), robot.action_limits().clip_position
-    grip = list(robot.gripper_indices)
-    return [pose_episode(ep.index, ep.times, fk.from_action(np.array([clip(a)[0] for a in ep.values])),
-                         ep.values[:, grip] if grip else None) for ep in episodes]

@@ -45,3 +45,43 @@ def plot_stream(
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_pareto(
+    path: str | Path,
+    title: str,
+    points: dict[str, tuple[float, float]],
+    curves: dict[str, list[tuple[float, float]]],
+    marked: tuple[str, ...] = ("uttg-smooth", "uttg-fast"),
+) -> None:
+    """MAV (log) against latency: one dot per method, a line per curve (a sweep or a frontier), presets starred.
+
+    ``points``: method → (latency ms, MAV); ``curves``: label → [(latency ms, MAV), ...] in drawing order.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    for k, (label, pts) in enumerate(curves.items()):
+        if not pts:
+            continue
+        x, y = zip(*pts)
+        style = "k--" if "frontier" in label else "-o"
+        ax.plot(x, y, style, lw=1.4, ms=4, label=label, color=None if "frontier" in label else f"C{k % 10}")
+    for name, (lat, mav) in points.items():
+        if name.startswith("oneeuro"):
+            continue  # drawn as curves
+        star = name in marked
+        ax.plot([lat], [mav], "*" if star else "s", ms=14 if star else 7, label=name, zorder=5)
+        ax.annotate(name, (lat, mav), textcoords="offset points", xytext=(6, 4), fontsize=8)
+    ax.set_yscale("log")
+    ax.set_xlabel("latency [ms]")
+    ax.set_ylabel("MAV [rad/s²] (log)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="best", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
