@@ -10,7 +10,8 @@ from uttg_collect.kinematics.fk import ForwardKinematics
 from uttg_collect.kinematics.robot_config import load_robot
 
 KEYS = {"mav", "jerk_rms", "latency_ms", "tracking_error", "max_error", "limit_violations", "nonfinite",
-        "plan_ms_mean", "plan_ms_p99", "episodes", "tracking_error_lag0"}
+        "plan_ms_mean", "plan_ms_p99", "episodes", "tracking_error_lag0", "tracking_error_feasible",
+        "tracking_error_lag0_feasible"}
 
 
 def joint_recording(robot, seconds=2.5, rate=50.0, episodes=2):
@@ -82,3 +83,73 @@ def test_wrong_width_and_unknown_method(tmp_path, capsys):
     assert "takes 14" in capsys.readouterr().err
     assert main(["stream", "--input", str(path), "--methods", "splines"]) == 2
     assert "choose from" in capsys.readouterr().err
+
+
+def joint_file(tmp_path, robot, **kw):
+    t, q, ep = joint_recording(robot, **kw)
+    path = tmp_path / "joints.npz"
+    np.savez(path, timestamp=t, action=q, episode_index=ep)
+    return path
+
+
+def test_transport_delay_is_scored_against_the_true_motion(tmp_path, capsys):
+    path = joint_file(tmp_path, load_robot("aloha"), episodes=1)
+    out = run_json(capsys, "--input", str(path), "--methods", "linear", "--delay-ms", "80")
+    assert out["condition"]["name"] == "clean" and out["delay_ms"] == 80
+    assert out["results"]["linear"]["latency_ms"] == pytest.approx(40 + 80, abs=1.0)
+
+
+def test_joint_condition_with_flags_writes_what_it_ran(tmp_path, capsys):
+    path = joint_file(tmp_path, load_robot("aloha"), episodes=1)
+    out = run_json(capsys, "--input", str(path), "--methods", "linear", "--condition", "leader-usb",
+                   "--stamps", "arrival", "--loss", "0.1:2", "--jitter", "lognormal:median=5:p99=40",
+                   "--noise-mrad", "1", "--seed", "4")
+    cond = out["condition"]
+    assert (cond["stamps"], cond["loss"], cond["loss_burst"], cond["noise_mrad"], cond["seed"]) == (
+        "arrival", 0.1, 2.0, 1.0, 4)
+    assert cond["jitter"] == "lognormal:median=5:p99=40"
+    linear = out["results"]["linear"]
+    assert 0.5 < linear["inputs_delivered"] < 1.0
+    assert linear["latency_ms"] > 45  # the random delay shows as lag behind the true motion
+    again = run_json(capsys, "--input", str(path), "--methods", "linear", "--condition", "leader-usb",
+                     "--stamps", "arrival", "--loss", "0.1:2", "--jitter", "lognormal:median=5:p99=40",
+                     "--noise-mrad", "1", "--seed", "4")
+    assert again["results"]["linear"]["mav"] == linear["mav"]  # deterministic under a seed
+
+
+def test_pose_condition_runs_the_fk_pose_stream_through_ik(tmp_path, capsys):
+    path = joint_file(tmp_path, load_robot("franka"), episodes=1, seconds=2.0)
+    out = run_json(capsys, "--input", str(path), "--robot", "franka", "--methods", "linear",
+                   "--condition", "phone-wifi", "--noise-mm", "0.5")
+    assert out["rate_in"] == 30 and out["condition"]["space"] == "pose"
+    assert out["condition"]["noise_mm"] == 0.5 and out["condition"]["noise_deg"] == 0.3
+    linear = out["results"]["linear"]
+    assert linear["ik_invalid_poses"] == 0 and 0.8 < linear["inputs_delivered"] <= 1.0
+    assert linear["latency_ms"] > 1000 / 30  # one input period plus the Wi-Fi delay behind the truth
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--condition", "wifi"], "choose from clean, leader-usb"),
+        (["--condition", "leader-usb", "--noise-mm", "1"], "--noise-mm apply to poses"),
+        (["--condition", "phone-wifi", "--noise-mrad", "1"], "choose a joint condition"),
+        (["--condition", "phone-wifi", "--jitter-ms", "2"], "--jitter uniform:ms=W"),
+        (["--loss", "often"], "RATE:BURST"),
+        (["--jitter", "gauss"], "lognormal:median=M:p99=P"),
+    ],
+)
+def test_bad_conditions_exit_2_with_one_line(tmp_path, capsys, flags, message):
+    path = joint_file(tmp_path, load_robot("aloha"), episodes=1, seconds=1.0)
+    assert main(["stream", "--input", str(path), "--methods", "linear", *flags]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_joint_condition_on_a_pose_file_is_refused(tmp_path, capsys):
+    robot = load_robot("franka")
+    t, q, _ = joint_recording(robot, episodes=1, seconds=1.0)
+    path = tmp_path / "poses.npz"
+    np.savez(path, timestamp=t, pose=ForwardKinematics(robot).from_action(q)[:, 0], gripper=q[:, 7])
+    assert main(["stream", "--input", str(path), "--robot", "franka", "--condition", "leader-usb"]) == 2
+    assert "give a joint recording or a pose condition" in capsys.readouterr().err
