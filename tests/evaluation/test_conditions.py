@@ -105,3 +105,20 @@ def test_pose_interpolation_and_noise():
     angles = np.rad2deg(Rotation.from_matrix(noisy[:, 0, :3, :3]).as_rotvec())
     assert angles.std(axis=0) == pytest.approx([0.3] * 3, rel=0.05)
     assert np.allclose(np.linalg.det(noisy[:, 0, :3, :3]), 1.0)
+
+
+def test_a_retransmission_stalls_the_stream_then_the_newest_sample_gets_through():
+    from uttg_collect.evaluation.conditions.streams import timing
+
+    cond = resolve_condition("phone-wifi", jitter=Jitter(), delay_s=0.005)
+    tau = np.arange(12) / 30.0
+    for seed in range(200):  # the first seeded draw with a loss, then checked exactly
+        tm = timing(dataclasses.replace(cond, loss=0.1, loss_burst=1.0), tau, np.random.default_rng(seed))
+        if not tm.kept.all():
+            break
+    first = int(np.flatnonzero(~tm.kept)[0])  # the lost message: everything before it came on time
+    stall = tm.arrivals[first]
+    merged = np.flatnonzero(np.isclose(tm.arrivals, stall))
+    assert tm.kept[merged[-1]] and not tm.kept[merged[:-1]].any()  # one message: the newest of the group
+    assert stall == pytest.approx(tau[first] + 0.005 + cond.retransmit_s)
+    assert np.all(np.diff(tm.stamps[tm.kept]) > 0)

@@ -43,9 +43,7 @@ def timing(cond: Condition, tau: np.ndarray, rng: np.random.Generator) -> Timing
     got = deliver(tau, delays, lost, cond.transport, cond.retransmit_s)
     arrivals = np.maximum(got.arrivals, sender)  # nothing is read before it is stamped
     stamps = sender if cond.stamps == "sender" else arrivals
-    kept = got.kept.copy()
-    kept[1:] &= np.diff(stamps) > 0  # equal sender stamps cannot occur; equal arrivals were merged above
-    return Timing(tau, stamps, arrivals, kept)
+    return Timing(tau, stamps, arrivals, got.kept)  # kept arrivals strictly increase (``deliver``)
 
 
 def joint_condition_inputs(
