@@ -44,15 +44,19 @@ def parse_case(text: str) -> tuple[str, float, float]:
     return m.group(1), float(m.group(2)), float(m.group(3) or 0.0) / 1000.0
 
 
-def lti_frontier(episodes, joints, rate, rate_out, limits, delays_ms, betas) -> list[tuple[float, float]]:
-    """Lower envelope (latency ms, MAV) of the best causal linear up-samplers (study_causal_bound's fit)."""
+def lti_frontier(episodes, joints, rate, rate_out, limits, delays, betas, extra=()) -> list[tuple[float, float]]:
+    """Lower envelope (latency ms, MAV) of the best causal linear up-samplers (study_causal_bound's fit).
+
+    ``delays`` are design delays in input periods; ``extra`` adds measured points of methods that are
+    themselves causal linear filters (``linear``), so the envelope is never above them.
+    """
     import study_causal_bound as bound
 
     prob = bound.Problem(episodes, joints, rate, rate_out, taps=12, target="raw", smooth_lam=1e-5)
-    pts = []
-    for d_ms in delays_ms:
+    pts = list(extra)
+    for periods in delays:
         for beta in betas:
-            r = prob.score(prob.solve(int(round(d_ms * rate_out / 1000.0)), beta, 0.0), limits, joints)
+            r = prob.score(prob.solve(int(round(periods * rate_out / rate)), beta, 0.0), limits, joints)
             pts.append((r["latency_ms"], r["mav"]))
     pts.sort()
     front, best = [], np.inf
@@ -82,13 +86,17 @@ def main() -> int:
     parser.add_argument("--rate-out", type=float, default=200.0)
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--frontier-delays-ms", default="0,10,20,30,40,50,60,80,100")
+    parser.add_argument("--frontier-delays", default="0,0.25,0.5,0.75,1,1.5,2,2.5",
+                        help="design delays of the LTI fits, in input periods")
     parser.add_argument("--frontier-betas", default="1e5,1e6,1e7,1e8")
     parser.add_argument("--no-frontier", action="store_true")
     parser.add_argument("--png-dir", type=Path, default=None, help="write pareto_<case>.png here")
     parser.add_argument("--readme", type=Path, default=None, help="replace the table between the bench:pareto markers")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--date", default=None, help="date printed with the table (default today)")
+    parser.add_argument("--reuse", type=Path, default=None,
+                        help="a --json of an earlier run: take the methods' results of its cases from it, "
+                             "recompute only the curves, table and PNGs")
     args = parser.parse_args()
 
     import datetime
@@ -97,7 +105,8 @@ def main() -> int:
     limits, joints = robot.action_limits(), np.asarray(robot.arm_indices)
     loaded = load_joint_stream(args.input)[: args.episodes]
     methods = [m for m in args.methods.split(",") if m]
-    delays = [float(x) for x in args.frontier_delays_ms.split(",")]
+    delays = [float(x) for x in args.frontier_delays.split(",")]
+    reused = json.loads(args.reuse.read_text()) if args.reuse else {}
     betas = [float(x) for x in args.frontier_betas.split(",")]
     frontiers: dict[float, list] = {}
     out: dict[str, dict] = {}
@@ -107,13 +116,15 @@ def main() -> int:
         cond = resolve_condition(name, seed=args.seed)
         if extra:
             cond = dataclasses.replace(cond, delay_s=cond.delay_s + extra)
-        prep = prepare(robot, loaded, False, cond, rate)
-        bench = benchmark(prep.episodes, methods, rate, args.rate_out, limits, joints,
-                          cond.delay_s if cond.is_clean else 0.0, progress=True, groups=robot.actuator_groups,
-                          inputs=prep.inputs, truths=prep.truths)
-        res = bench.results
-        for r in res.values():
-            r.update(prep.summary)
+        if case in reused:
+            res = reused[case]["results"]
+        else:
+            prep = prepare(robot, loaded, False, cond, rate)
+            res = benchmark(prep.episodes, methods, rate, args.rate_out, limits, joints,
+                            cond.delay_s if cond.is_clean else 0.0, progress=True, groups=robot.actuator_groups,
+                            inputs=prep.inputs, truths=prep.truths).results
+            for r in res.values():
+                r.update(prep.summary)
         curves: dict[str, list] = {}
         for cutoff in sorted({m.split(":")[1] for m in res if m.startswith("oneeuro")}):
             sweep = [m for m in res if m.startswith("oneeuro") and m.split(":")[1] == cutoff]
@@ -123,7 +134,9 @@ def main() -> int:
         regular = cond.space == "joint" and cond.stamps == "sender" and cond.noise_mrad == 0 and cond.loss == 0
         if not args.no_frontier and regular and abs(ratio - round(ratio)) < 1e-9:
             if rate not in frontiers:
-                frontiers[rate] = lti_frontier(loaded, joints, rate, args.rate_out, limits, delays, betas)
+                linear = [(res["linear"]["latency_ms"] - 1000.0 * cond.delay_s, res["linear"]["mav"])] if (
+                    "linear" in res) else []
+                frontiers[rate] = lti_frontier(loaded, joints, rate, args.rate_out, limits, delays, betas, linear)
             shift = 1000.0 * cond.delay_s
             label = "causal-LTI frontier" + (f" (+{shift:g} ms delay)" if shift else "")
             curves[label] = [(lat + shift, mav) for lat, mav in frontiers[rate]]

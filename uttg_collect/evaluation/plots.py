@@ -68,14 +68,16 @@ def plot_pareto(
         if not pts:
             continue
         x, y = zip(*pts)
-        style = "k--" if "frontier" in label else "-o"
-        ax.plot(x, y, style, lw=1.4, ms=4, label=label, color=None if "frontier" in label else f"C{k % 10}")
-    for name, (lat, mav) in points.items():
-        if name.startswith("oneeuro"):
-            continue  # drawn as curves
+        if "frontier" in label:
+            ax.plot(x, y, "--", color="k", lw=1.4, label=label)
+        else:
+            ax.plot(x, y, "-o", color=f"C{k % 10}", lw=1.2, ms=4, label=label)
+    singles = [(name, p) for name, p in points.items() if not name.startswith("oneeuro")]  # One Euro: curves
+    for k, (name, (lat, mav)) in enumerate(singles):
         star = name in marked
-        ax.plot([lat], [mav], "*" if star else "s", ms=14 if star else 7, label=name, zorder=5)
-        ax.annotate(name, (lat, mav), textcoords="offset points", xytext=(6, 4), fontsize=8)
+        ax.plot([lat], [mav], "*" if star else "s", ms=14 if star else 7, label=name, zorder=5,
+                color=f"C{(k + len(curves)) % 10}")
+        ax.annotate(name, (lat, mav), textcoords="offset points", xytext=(6, 4 if k % 2 else -11), fontsize=8)
     ax.set_yscale("log")
     ax.set_xlabel("latency [ms]")
     ax.set_ylabel("MAV [rad/s²] (log)")
