@@ -27,7 +27,7 @@ from uttg_collect.evaluation.conditions import resolve_condition  # noqa: E402
 from uttg_collect.evaluation.conditions.prepare import prepare  # noqa: E402
 from uttg_collect.evaluation.plots import plot_pareto  # noqa: E402
 from uttg_collect.evaluation.recording import load_joint_stream  # noqa: E402
-from uttg_collect.evaluation.stream import benchmark  # noqa: E402
+from uttg_collect.evaluation.stream import MAX_LAG_S, benchmark  # noqa: E402
 from uttg_collect.kinematics.robot_config import load_robot  # noqa: E402
 
 ONE_EURO = [f"oneeuro:min_cutoff={c:g}:beta={b:g}" for c in (0.3, 1.0, 3.0) for b in (4, 16, 64, 256)]
@@ -48,7 +48,7 @@ def lti_frontier(episodes, joints, rate, rate_out, limits, delays, betas, extra=
     """Lower envelope (latency ms, MAV) of the best causal linear up-samplers (study_causal_bound's fit).
 
     ``delays`` are design delays in input periods; ``extra`` adds measured points of methods that are
-    themselves causal linear filters (``linear``), so the envelope is never above them.
+    themselves causal linear filters (``linear``, ``lerobot-linear``), so the envelope is never above them.
     """
     import study_causal_bound as bound
 
@@ -67,13 +67,18 @@ def lti_frontier(episodes, joints, rate, rate_out, limits, delays, betas, extra=
     return front
 
 
+def latency(ms: float) -> str:
+    """The latency cell; at the search bound the output is no delayed copy of the input, which the cell says."""
+    return f"≥ {1000 * MAX_LAG_S:.0f} (search bound)" if ms >= 1000 * MAX_LAG_S - 0.05 else f"{ms:.1f}"
+
+
 def case_table(case: str, res: dict) -> list[str]:
     base = res["linear"]
     rows = []
     for name, r in res.items():
         rows.append(
             f"| {case} | {name} | {r['mav']:.3f} | {r['mav'] / base['mav']:.2f} | {r['jerk_rms']:.0f} | "
-            f"{r['latency_ms']:.1f} | {1000 * r['tracking_error']:.2f} | {1000 * r['tracking_error_feasible']:.2f} | "
+            f"{latency(r['latency_ms'])} | {1000 * r['tracking_error']:.2f} | {1000 * r['tracking_error_feasible']:.2f} | "
             f"{1000 * r['tracking_error_lag0_feasible']:.2f} | {r['limit_violations']} |")
     return rows
 
@@ -134,9 +139,10 @@ def main() -> int:
         regular = cond.space == "joint" and cond.stamps == "sender" and cond.noise_mrad == 0 and cond.loss == 0
         if not args.no_frontier and regular and abs(ratio - round(ratio)) < 1e-9:
             if rate not in frontiers:
-                linear = [(res["linear"]["latency_ms"] - 1000.0 * cond.delay_s, res["linear"]["mav"])] if (
-                    "linear" in res) else []
-                frontiers[rate] = lti_frontier(loaded, joints, rate, args.rate_out, limits, delays, betas, linear)
+                # linear and, at an integer ratio, LeRobot's interpolator (linear one tick earlier) are LTI too
+                lti = [(res[m]["latency_ms"] - 1000.0 * cond.delay_s, res[m]["mav"])
+                       for m in ("linear", "lerobot-linear") if m in res]
+                frontiers[rate] = lti_frontier(loaded, joints, rate, args.rate_out, limits, delays, betas, lti)
             shift = 1000.0 * cond.delay_s
             label = "causal-LTI frontier" + (f" (+{shift:g} ms delay)" if shift else "")
             curves[label] = [(lat + shift, mav) for lat, mav in frontiers[rate]]

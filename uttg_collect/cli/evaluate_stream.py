@@ -45,7 +45,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--noise-mrad", type=non_negative, default=None, help="joint conditions: Gaussian noise per arm joint")
     p.add_argument("--noise-mm", type=non_negative, default=None, help="pose conditions: Gaussian noise per axis [mm]")
     p.add_argument("--noise-deg", type=non_negative, default=None, help="pose conditions: rotation noise per axis [deg]")
-    p.add_argument("--seed", type=int, default=None, help="seed of the condition's random draws (default 0)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the condition's random draws (default 0; clean's --jitter-ms keeps its per-episode seed)")
     p.add_argument("--json", default=None, help="write the JSON result to this file ('-' = stdout)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: reference, input and outputs for one joint")
     p.add_argument("--plot-joint", type=int, default=1, help="joint index for --plot")
