@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from uttg_collect import metrics
 from uttg_collect.trajectory.limits import JointLimits
@@ -85,3 +87,16 @@ def test_feasible_tracking_errors_in_score_run():
     assert score.tracking_error_lag0 > 1e-3  # the window counts in the plain error
     assert score.tracking_error_feasible == pytest.approx(0.0, abs=1e-12)
     assert score.tracking_error_lag0_feasible == pytest.approx(0.0, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.1, 2.0), st.floats(0.5, 6.0), st.floats(1.0, 3.0))
+def test_feasible_samples_grow_with_the_limits(amplitude, omega, factor):
+    t = np.arange(0.0, 3.0, 0.02)
+    q = (amplitude * np.sin(omega * t))[:, None]
+    v, a = np.array([amplitude * omega]), np.array([amplitude * omega**2])
+    tight = metrics.feasible_samples(t, q, 0.7 * v, 0.7 * a)
+    loose = metrics.feasible_samples(t, q, factor * 0.7 * v, factor * 0.7 * a)
+    assert np.all(loose >= tight)  # raising a limit never excludes a sample
+    # within its own peak speed and acceleration a sinusoid is feasible everywhere but the two ends
+    assert metrics.feasible_samples(t, q, 1.01 * v, 1.01 * a)[1:-1].all()
