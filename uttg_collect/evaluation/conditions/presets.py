@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 from uttg_collect.errors import ConfigError
 from uttg_collect.evaluation.conditions.network import Jitter
@@ -24,9 +25,9 @@ class Condition:
     """How the methods see the operator. Times in seconds, noise as per-axis standard deviations."""
 
     name: str
-    space: str  # "joint" | "pose"
+    space: Literal["joint", "pose"]
     rate: float | None = None  # device rate [Hz]; None = --rate-in
-    stamps: str = "sender"  # "sender": the device's sample time; "arrival": the reader's clock on receipt
+    stamps: Literal["sender", "arrival"] = "sender"  # "sender": the device's sample time; "arrival": the reader's clock on receipt
     noise_mrad: float = 0.0  # joint: Gaussian, per joint
     noise_mm: float = 0.0  # pose: Gaussian, per position axis
     noise_deg: float = 0.0  # pose: Gaussian rotation vector, per axis
@@ -35,7 +36,7 @@ class Condition:
     jitter: Jitter = field(default_factory=Jitter)  # random extra delay
     loss: float = 0.0  # stationary loss rate (Gilbert–Elliott)
     loss_burst: float = 1.0  # mean burst length [messages]
-    transport: str = "tcp"  # "tcp" (WebSocket, in order) | "udp"
+    transport: Literal["tcp", "udp"] = "tcp"  # tcp: a WebSocket, in order; udp: datagrams
     retransmit_s: float = 0.2  # tcp: a lost segment comes back after Linux's minimum RTO
     outlier_rate: float = 0.0  # pose: probability a sample is a tracking-loss outlier
     outlier_mm: float = 0.0  # its position jump
