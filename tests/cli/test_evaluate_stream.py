@@ -132,7 +132,7 @@ def test_pose_condition_runs_the_fk_pose_stream_through_ik(tmp_path, capsys):
     ("flags", "message"),
     [
         (["--condition", "wifi"], "choose from clean, leader-usb"),
-        (["--condition", "leader-usb", "--noise-mm", "1"], "--noise-mm apply to poses"),
+        (["--condition", "leader-usb", "--noise-mm", "1"], "--noise-mm applies to poses"),
         (["--condition", "phone-wifi", "--noise-mrad", "1"], "choose a joint condition"),
         (["--condition", "phone-wifi", "--jitter-ms", "2"], "--jitter uniform:ms=W"),
         (["--loss", "often"], "RATE:BURST"),

@@ -31,7 +31,7 @@ def test_every_preset_resolves_and_clean_is_the_original_path():
     ("name", "overrides", "message"),
     [
         ("wifi", {}, "choose from clean, leader-usb"),
-        ("leader-usb", {"noise_mm": 1.0}, "--noise-mm apply to poses"),
+        ("leader-usb", {"noise_mm": 1.0}, "--noise-mm applies to poses"),
         ("clean", {"noise_deg": 1.0}, "choose a pose condition"),
         ("phone-wifi", {"noise_mrad": 2.0}, "choose a joint condition"),
         ("phone-wifi", {"loss": 0.9, "loss_burst": 1.0}, "longer bursts"),

@@ -80,7 +80,8 @@ def resolve_condition(name: str, **overrides) -> Condition:
         flags = ", ".join("--" + k.replace("_", "-") for k in wrong)
         other = "a pose condition (phone-wifi, vr-wifi, vision-hand)" if base.space == "joint" else (
             "a joint condition (clean, leader-usb)")
-        raise ConditionError(f"{flags} apply to {'poses' if base.space == 'joint' else 'joints'}, but --condition "
+        verb = "apply" if len(wrong) > 1 else "applies"
+        raise ConditionError(f"{flags} {verb} to {'poses' if base.space == 'joint' else 'joints'}, but --condition "
                              f"{name} streams {base.space}s; drop {flags} or choose {other}")
     cond = dataclasses.replace(base, **given)
     _check(cond)
