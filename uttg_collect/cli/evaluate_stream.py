@@ -7,15 +7,14 @@ import json
 import logging
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from uttg_collect.cli.common import non_negative, rate
 
 if TYPE_CHECKING:
-    from uttg_collect.evaluation.recording import Episode
-    from uttg_collect.evaluation.stream import InputStream
+    pass
 
 log = logging.getLogger(__name__)
 
@@ -28,14 +27,30 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help=".npz with timestamp (N,) and action (N, J) joint targets, or pose (N, [2,] 4, 4) "
                         "[+ gripper (N, [2])] end-effector targets solved through IK; optional episode_index")
     p.add_argument("--robot", default="aloha", help="robot name (aloha, franka) or parameter file path")
-    p.add_argument("--rate-in", type=rate, default=25.0,
-                   help="input rate the methods see [Hz]; > 0 and at most the recording's own rate")
+    p.add_argument("--condition", default="clean",
+                   help="input condition: clean, leader-usb (joints), phone-wifi, vr-wifi, vision-hand (poses "
+                        "through IK); the flags below override its numbers (docs/benchmarks.md)")
+    p.add_argument("--rate-in", type=rate, default=None,
+                   help="input rate the methods see [Hz]; default the condition's device rate, else 25; joint "
+                        "conditions at most the recording's own rate")
     p.add_argument("--rate-out", type=rate, default=200.0, help="output (servo) rate [Hz]; >= --rate-in")
     p.add_argument("--input-rate", type=rate, default=None, help="native rate when the file has no timestamp")
     p.add_argument("--methods", default=DEFAULT_METHODS, help="comma-separated; parameters as name:key=value")
     p.add_argument("--episodes", default=None, help="comma-separated episode positions (0-based), default all")
-    p.add_argument("--delay-ms", type=non_negative, default=0.0, help="transport delay added to every input")
-    p.add_argument("--jitter-ms", type=non_negative, default=0.0, help="uniform arrival jitter (+-) added to every input")
+    p.add_argument("--delay-ms", type=non_negative, default=None,
+                   help="constant delay from sample to method [ms]; replaces the condition's (clean: 0)")
+    p.add_argument("--jitter-ms", type=non_negative, default=0.0,
+                   help="clean only: uniform arrival jitter (+-) added to every input [ms]")
+    p.add_argument("--jitter", default=None,
+                   help="random extra delay: none | uniform:ms=W | lognormal:median=M:p99=P [ms]")
+    p.add_argument("--loss", default=None, help="Gilbert-Elliott loss: RATE or RATE:MEAN_BURST (messages), e.g. 0.01:4")
+    p.add_argument("--stamps", choices=("sender", "arrival"), default=None,
+                   help="time stamps the method gets: the device's (sender) or the reader's clock on receipt")
+    p.add_argument("--noise-mrad", type=non_negative, default=None, help="joint conditions: Gaussian noise per arm joint")
+    p.add_argument("--noise-mm", type=non_negative, default=None, help="pose conditions: Gaussian noise per axis [mm]")
+    p.add_argument("--noise-deg", type=non_negative, default=None, help="pose conditions: rotation noise per axis [deg]")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the condition's random draws (default 0; clean's --jitter-ms keeps its per-episode seed)")
     p.add_argument("--json", default=None, help="write the JSON result to this file ('-' = stdout)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: reference, input and outputs for one joint")
     p.add_argument("--plot-joint", type=int, default=1, help="joint index for --plot")
@@ -73,21 +88,42 @@ def _native_rate(episodes: list) -> float:
     return float(1.0 / np.median(steps)) if steps.size else float("inf")
 
 
-def _check_rate_in(rate_in: float, loaded: list) -> None:
-    """``ConfigError`` when ``rate_in`` is above the recording's own rate."""
-    from uttg_collect.errors import ConfigError
+def _condition(args: argparse.Namespace):
+    """The condition named by ``--condition`` with every explicit flag applied (``ConditionError`` if they clash)."""
+    from uttg_collect.evaluation.conditions import ConditionError, parse_loss, resolve_condition
+    from uttg_collect.evaluation.conditions.network import parse_jitter
 
-    native = _native_rate(loaded)
-    if rate_in > native * 1.001:
-        raise ConfigError(f"--rate-in {rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
-                          f"give at most {native:.4g}")
+    overrides: dict = {"noise_mrad": args.noise_mrad, "noise_mm": args.noise_mm, "noise_deg": args.noise_deg,
+                       "stamps": args.stamps, "seed": args.seed,
+                       "delay_s": None if args.delay_ms is None else args.delay_ms / 1000.0}
+    if args.jitter is not None:
+        try:
+            overrides["jitter"] = parse_jitter(args.jitter)
+        except ValueError as err:
+            raise ConditionError(f"--jitter: {err}") from None
+    if args.loss is not None:
+        overrides["loss"], overrides["loss_burst"] = parse_loss(args.loss)
+    cond = resolve_condition(args.condition, **overrides)
+    if args.jitter_ms and not cond.is_clean:
+        raise ConditionError(f"--jitter-ms is the clean stream's uniform +-jitter; with --condition {args.condition} "
+                             "or other condition flags give --jitter uniform:ms=W or --jitter lognormal:median=M:p99=P")
+    return cond
+
+
+def _condition_record(cond) -> dict:
+    import dataclasses
+
+    record = dataclasses.asdict(cond)
+    record["jitter"] = cond.jitter.describe()
+    return record
 
 
 def run(args: argparse.Namespace) -> int:
     from uttg_collect.cli.common import dry_run_method, fail
     from uttg_collect.cli.record_args import check_npz
     from uttg_collect.errors import ConfigError
-    from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream, solve_episodes
+    from uttg_collect.evaluation.conditions.prepare import prepare
+    from uttg_collect.evaluation.pose_inputs import is_pose_file, load_pose_stream
     from uttg_collect.evaluation.recording import RecordingError, load_joint_stream, select_episodes
     from uttg_collect.evaluation.stream import benchmark, check_rates
     from uttg_collect.kinematics.errors import KinematicsError
@@ -96,29 +132,31 @@ def run(args: argparse.Namespace) -> int:
 
     prog = "uttg-evaluate stream"
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    episodes: list[Episode]
-    inputs: dict[int, InputStream] | None = None
-    ik_summary: dict[str, Any] = {}
+    inputs, truths, ik_summary = None, None, {}
     try:
+        cond = _condition(args)
+        rate_in = args.rate_in or cond.rate or 25.0
+        delay_s = cond.delay_s if cond.is_clean else 0.0  # other conditions carry their delay in the stream
         if not methods:
             raise ConfigError("--methods is empty; give a comma-separated list such as zoh,linear,uttg-smooth")
-        check_rates(args.rate_in, args.rate_out, args.delay_ms / 1000.0, args.jitter_ms / 1000.0)
+        check_rates(rate_in, args.rate_out, delay_s, args.jitter_ms / 1000.0)
         for m in methods:
             parse_method(m)
         robot = load_robot(args.robot)
         limits = robot.action_limits()
         for m in methods:  # every parameter checked (e.g. mu in (0, 1)) before any work or output
-            dry_run_method(m, limits, args.rate_in, args.rate_out, robot.actuator_groups, robot.home_action)
+            dry_run_method(m, limits, rate_in, args.rate_out, robot.actuator_groups, robot.home_action)
         check_npz("--input", args.input)
         wanted = _parse_episodes(args.episodes)
-        if is_pose_file(args.input):
-            pose_episodes = load_pose_stream(args.input, args.input_rate)
-            _check_rate_in(args.rate_in, pose_episodes)
-            episodes, inputs, ik_summary = solve_episodes(robot, select_episodes(pose_episodes, wanted), args.rate_in)
-        else:
-            joint_episodes = load_joint_stream(args.input, args.input_rate)
-            _check_rate_in(args.rate_in, joint_episodes)
-            episodes = select_episodes(joint_episodes, wanted)
+        pose_file = is_pose_file(args.input)
+        loaded = load_pose_stream(args.input, args.input_rate) if pose_file else load_joint_stream(args.input,
+                                                                                                 args.input_rate)
+        native = _native_rate(loaded)
+        if cond.space == "joint" and rate_in > native * 1.001:
+            raise ConfigError(f"--rate-in {rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
+                              f"give at most {native:.4g}")
+        prepared = prepare(robot, select_episodes(loaded, wanted), pose_file, cond, rate_in)
+        episodes, inputs, truths, ik_summary = prepared.episodes, prepared.inputs, prepared.truths, prepared.summary
     except (UnknownMethodError, RecordingError, KinematicsError, ConfigError) as err:
         return fail(prog, err)
     except (ValueError, KeyError, OSError) as err:  # a file whose arrays do not fit the layout
@@ -132,25 +170,26 @@ def run(args: argparse.Namespace) -> int:
         return 2
     joints = np.asarray(robot.arm_indices)
     bench = benchmark(
-        episodes, methods, args.rate_in, args.rate_out, limits, joints,
-        args.delay_ms / 1000.0, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
-        groups=robot.actuator_groups, inputs=inputs,
+        episodes, methods, rate_in, args.rate_out, limits, joints,
+        delay_s, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
+        groups=robot.actuator_groups, inputs=inputs, truths=truths,
     )
     for result in bench.results.values():
         result.update(ik_summary)
     record = {
-        "rate_in": args.rate_in,
+        "rate_in": rate_in,
         "rate_out": args.rate_out,
         "robot": robot.name,
-        "delay_ms": args.delay_ms,
+        "delay_ms": 1000.0 * cond.delay_s,
         "jitter_ms": args.jitter_ms,
+        "condition": _condition_record(cond),
         "joints": [robot.action_names[i] for i in joints],
         "results": bench.results,
     }
     if args.json == "-":
         print(json.dumps(record, indent=2))
     else:
-        print(_table(bench.results, args.rate_in, args.rate_out))
+        print(_table(bench.results, rate_in, args.rate_out))
         if args.json:
             Path(args.json).write_text(json.dumps(record, indent=2))
     if args.dump:
@@ -175,3 +214,4 @@ def run(args: argparse.Namespace) -> int:
                     robot.action_names[args.plot_joint])
         log.info("plot written to %s", args.plot)
     return 0
+
