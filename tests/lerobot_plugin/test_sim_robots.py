@@ -126,3 +126,41 @@ def test_episode_announcement_resets_the_scene(aloha_robot, caplog):
     log_say("Recording episode 3", play_sounds=False)  # fresh scene of that episode: kept
     robot.get_observation()
     assert robot.snapshot().resets == third.resets
+
+
+def test_rendering_ahead_gives_the_synchronous_observations(registry, tmp_path, caplog):
+    """Images rendered on the worker when send_action returns equal those rendered when asked, through resets."""
+    caplog.set_level(logging.INFO)  # the episode announcements are INFO records
+    from uttg_collect.envs.rendering import CameraRig, RenderConfig
+    from uttg_collect.lerobot_plugin.registry import SimRobotRegistry
+
+    def make(render_ahead, reg):
+        config = UttgSimAlohaConfig(cameras={"top": UttgMujocoCameraConfig(width=64, height=48)}, seed=3,
+                                    calibration_dir=tmp_path)
+        robot = UttgSimAloha(config, registry=reg)
+        robot.render_ahead = render_ahead
+        robot.connect()
+        return robot
+
+    ahead, plain = make(True, registry), make(False, SimRobotRegistry())
+    direct = CameraRig(ahead._env.model, ["top"], RenderConfig(width=64, height=48))  # on this thread
+    try:
+        home = ahead.home_action
+        for i in range(8):
+            if i == 5:  # an announced reset outdates the render already in flight
+                log_say("Recording episode 2", play_sounds=False)
+            observations = [robot.get_observation() for robot in (ahead, plain)]
+            assert ahead._cameras._ahead is None  # collected (or outdated and dropped)
+            for key in ahead.action_keys:
+                assert observations[0][key] == observations[1][key]
+            np.testing.assert_array_equal(observations[0]["top"], observations[1]["top"])
+            np.testing.assert_array_equal(observations[0]["top"], direct.render(ahead._env.data)["top"])
+            action = dict(zip(ahead.action_keys, home + 0.3 * np.sin(0.4 * i + np.arange(14)), strict=True))
+            for robot in (ahead, plain):
+                robot.send_action(action)
+            assert ahead._cameras._ahead is not None and plain._cameras._ahead is None
+        assert ahead.snapshot().episode == 2 and ahead.snapshot().resets == 2
+    finally:
+        direct.close()
+        ahead.disconnect()  # with a render in flight
+        plain.disconnect()

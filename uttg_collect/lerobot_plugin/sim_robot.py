@@ -8,6 +8,9 @@
   may carry LeRobot's ``.pos`` suffix.
 - ``connect()`` resets to the configured episode's scene; lerobot-record's episode announcements reset the
   next episodes (:mod:`episode_announcements`).
+- Cameras render on a worker thread, each observation's images started as soon as the ``send_action``
+  that determines them returns (:mod:`render_ahead`): exactly the synchronous images, overlapped with the
+  caller's own work.
 - The robot registers in a :class:`~uttg_collect.lerobot_plugin.registry.SimRobotRegistry` and publishes a
   :class:`~uttg_collect.lerobot_plugin.registry.SceneSnapshot` after each reset and step: that is all the
   ``uttg`` teleoperator sees of it.
@@ -33,6 +36,7 @@ from uttg_collect.lerobot_plugin.config_uttg_mujoco import UttgMujocoCameraConfi
 from uttg_collect.lerobot_plugin.episode_announcements import EpisodeAnnouncements
 from uttg_collect.lerobot_plugin.errors import PluginConfigError, UttgPluginError
 from uttg_collect.lerobot_plugin.registry import SIM_ROBOTS, SceneProvider, SceneSnapshot, SimRobotRegistry
+from uttg_collect.lerobot_plugin.render_ahead import RenderAhead
 from uttg_collect.lerobot_plugin.sim_stepping import LoopRateMonitor, step_interpolated, substeps_for
 
 logger = logging.getLogger(__name__)
@@ -45,6 +49,8 @@ class UttgSimRobot(Robot):
     name = "uttg_sim"
     #: kinematic model (``uttg_collect.kinematics.load_robot`` name) whose action layout the env uses
     robot_model: str = ""
+    #: start rendering the next observation when send_action returns (False: render when it is asked for)
+    render_ahead: bool = True
 
     def __init__(self, config: UttgSimRobotConfig, registry: SimRobotRegistry = SIM_ROBOTS) -> None:
         super().__init__(config)
@@ -60,7 +66,9 @@ class UttgSimRobot(Robot):
         self._registry = registry
         self._lock = threading.Lock()
         self._env: Any = None
-        self._views: dict[str, tuple[Any, str]] = {}  # camera key -> (CameraRig, MuJoCo camera name)
+        self._cameras: RenderAhead | None = None  # owns the CameraRigs on its worker thread
+        self._state = 0  # version of the MjData state: bumped by every step and reset
+        self._observed = False  # get_observation was called since the last send_action
         self._episode = config.episode
         self._resets = 0
         self._steps = 0
@@ -136,7 +144,8 @@ class UttgSimRobot(Robot):
                     f"env {self.env_name} has actions {list(env.action_names)} but model {self.robot_model!r} has "
                     f"{list(self.action_keys)}: the packaged robot parameter file and the scene disagree"
                 )
-            self._views = self._make_cameras(env)
+            if self.cameras:
+                self._cameras = RenderAhead(lambda: self._make_cameras(env))
         except BaseException:
             env.close()
             raise
@@ -178,10 +187,9 @@ class UttgSimRobot(Robot):
         if self._announcements is not None:
             self._announcements.remove()
             self._announcements = None
-        rigs = {id(rig): rig for rig, _ in self._views.values()}
-        self._views = {}
-        for rig in rigs.values():
-            rig.close()
+        cameras, self._cameras = self._cameras, None
+        if cameras is not None:
+            cameras.close()
         env, self._env = self._env, None
         env.close()
         with self._lock:
@@ -206,8 +214,15 @@ class UttgSimRobot(Robot):
             return _recorded_scene(Path(self.config.scene_from).expanduser(), episode)
         return {}
 
+    def _before_write(self) -> None:
+        """The MjData is about to change: wait for a render reading it, and outdate any render of it."""
+        if self._cameras is not None:
+            self._cameras.settle()
+        self._state += 1
+
     def _reset_scene(self, episode: int) -> None:
         poses = self._scene_poses(episode)
+        self._before_write()
         self._env.reset(seed=self.config.seed + episode, render=False, **poses)
         self._episode = episode
         self._resets += 1
@@ -249,14 +264,16 @@ class UttgSimRobot(Robot):
         self._apply_pending_reset()
         qpos = env.observe(render=False).qpos
         obs: dict[str, Any] = {key: float(value) for key, value in zip(self.action_keys, qpos, strict=True)}
-        for key, (rig, name) in self._views.items():
-            obs[key] = rig.render(env.data, [name])[name]
+        if self._cameras is not None:
+            obs.update(self._cameras.images(env.data, self._state))
+        self._observed = True
         return obs
 
     def send_action(self, action: Mapping[str, Any]) -> dict[str, float]:
         env = self._require_connected()
         self._apply_pending_reset()
         goal = self._action_vector(action)
+        self._before_write()
         self._steps += 1
         try:
             status = step_interpolated(env, goal, self._steps / self.config.fps, self._substeps)
@@ -265,6 +282,9 @@ class UttgSimRobot(Robot):
                                   "start a new episode") from err
         self._fresh = False
         self._publish()
+        if self._cameras is not None and self.render_ahead and self._observed:
+            self._cameras.start(env.data, self._state)  # the next observation's images (nothing moves until then)
+        self._observed = False
         warning = self._rate.tick()
         if warning:
             logger.warning(warning)
