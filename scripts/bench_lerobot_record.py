@@ -34,11 +34,13 @@ times = defaultdict(list)
 
 def timed(name, fn):
     def wrapper(*args, **kwargs):
-        t0 = time.perf_counter()
+        t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
         try:
             return fn(*args, **kwargs)
         finally:
             times[name].append(time.perf_counter() - t0)
+            times[name + ".cpu"].append(time.thread_time() - c0)
+            times[name + ".process_cpu"].append(time.process_time() - p0)
     return wrapper
 
 UttgSimRobot.get_observation = timed("get_observation", UttgSimRobot.get_observation)
@@ -78,8 +80,11 @@ def breakdown(times: dict[str, list[float]], fps: int) -> str:
         parts.append(f"{name} {values.sum() / n:.1f} (p90 {np.percentile(values, 90):.1f})")
     busy = sum(np.sum(times.get(name, [0.0])) for name in CALLS if name != "precise_sleep") * 1e3 / n
     loop = np.sum(times.get("record_loop", [0.0])) * 1e3 / n
-    return (f"  ms/iteration (budget {1e3 / fps:.1f}): " + ", ".join(parts)
-            + f"; rest of the loop {loop - busy - np.sum(times.get('precise_sleep', [0.0])) * 1e3 / n:.1f}")
+    rest = loop - busy - np.sum(times.get("precise_sleep", [0.0])) * 1e3 / n
+    cpu = ", ".join(f"{name} {np.sum(times.get(name + '.cpu', [0.0])) * 1e3 / n:.1f}" for name in CALLS[:4])
+    process = np.sum(times.get("record_loop.process_cpu", [0.0])) * 1e3 / n
+    return (f"  wall ms/iteration (budget {1e3 / fps:.1f}): " + ", ".join(parts) + f"; rest of the loop {rest:.1f}\n"
+            f"  CPU ms/iteration, loop thread: {cpu}; whole process (render worker, image writers): {process:.1f}")
 
 
 def run_once(args: argparse.Namespace, extra: list[str]) -> None:
