@@ -96,7 +96,7 @@ def test_existing_root_is_refused(tmp_path) -> None:
 
 def test_sigterm_discards_the_episode_and_finalizes(tmp_path) -> None:
     root = tmp_path / "term"
-    code = record_until_signalled(root, 8.0, lambda: os.kill(os.getpid(), signal.SIGTERM))
+    code = record_until_signalled(root, 1.5, lambda: os.kill(os.getpid(), signal.SIGTERM))
     assert code == 130
     ds = _load(root)  # no repair needed after SIGTERM
     assert ds.num_episodes >= 1 and len(ds) == 10 * ds.num_episodes

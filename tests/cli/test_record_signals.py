@@ -88,7 +88,7 @@ def test_the_first_sigterm_is_one_request(tmp_path) -> None:
         time.sleep(0.01)
         os.kill(os.getpid(), signal.SIGINT)
 
-    code = record_until_signalled(root, 10.0, send)
+    code = record_until_signalled(root, 1.5, send)
     assert code == 130
     ds = _load(root)  # finalized: it loads, and every saved episode is complete
     assert len(ds) == 10 * ds.num_episodes
