@@ -107,14 +107,15 @@ def plugin_ticks(rate: float, seconds: float, method: str) -> tuple[list, list, 
     from uttg_collect.lerobot_plugin.config_uttg import UttgConfig
     from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
     from uttg_collect.lerobot_plugin.uttg import Uttg
+    from uttg_collect.settings import GeneratorSettings
 
     calibration = Path(tempfile.mkdtemp())
     robot = UttgSimAloha(UttgSimAlohaConfig(cameras={}, calibration_dir=calibration))
     robot.connect()
     rest = {f"{name}.pos": float(v) for name, v in zip(robot.action_keys, robot.home_action, strict=True)}
     leader = PluginTestLeaderConfig(rest=rest, velocity=0.0, amplitude=0.2, calibration_dir=calibration)
-    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=leader), method=method, rate_out=rate,
-                             calibration_dir=calibration))
+    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=leader),
+                             generator=GeneratorSettings(method=method, rate_out=rate), calibration_dir=calibration))
     teleop.connect()
     ticks: list[tuple[float, float]] = []
     pipeline = teleop._session.clock.pipeline
