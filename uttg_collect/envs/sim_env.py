@@ -214,8 +214,8 @@ class MujocoTaskEnv(ABC):
             next_tick = (self._step_index // self.reward_stride + 1) * self.reward_stride
             n = min(target, next_tick) - self._step_index
             mujoco.mj_step2(self.model, self.data)
-            if n > 1:
-                mujoco.mj_step(self.model, self.data, n - 1)
+            for _ in range(n - 1):  # one step per call: MuJoCo keeps the GIL inside a call, so other threads
+                mujoco.mj_step(self.model, self.data)  # (a servo) wait at most one physics step for it
             mujoco.mj_step1(self.model, self.data)
             self._step_index += n
             self._check_stability()
