@@ -13,16 +13,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.types import BoolArray, FloatArray
 
 
-def mav(y: np.ndarray, dt: float) -> float:
+def mav(y: FloatArray, dt: float) -> float:
     """Mean absolute value of acceleration [rad/s^2] from second differences."""
     if len(y) < 3:
         return float("nan")
     return float(np.mean(np.abs(np.diff(y, n=2, axis=0))) / dt**2)
 
 
-def jerk_rms(y: np.ndarray, dt: float) -> float:
+def jerk_rms(y: FloatArray, dt: float) -> float:
     """Root mean square of the third difference / dt^3 [rad/s^3]."""
     if len(y) < 4:
         return float("nan")
@@ -30,8 +31,8 @@ def jerk_rms(y: np.ndarray, dt: float) -> float:
 
 
 def tracking_error_at_lag(
-    out_t: np.ndarray, out_q: np.ndarray, ref_t: np.ndarray, ref_q: np.ndarray, lag: float
-) -> np.ndarray:
+    out_t: FloatArray, out_q: FloatArray, ref_t: FloatArray, ref_q: FloatArray, lag: float
+) -> FloatArray:
     """``|y(t_i + lag) - u_i|`` ``(len(ref_t), J)``, y linearly interpolated."""
     shifted = np.column_stack([np.interp(ref_t + lag, out_t, out_q[:, j]) for j in range(out_q.shape[1])])
     return np.abs(shifted - ref_q)
@@ -46,10 +47,10 @@ class LatencyResult:
 
 
 def latency(
-    out_t: np.ndarray,
-    out_q: np.ndarray,
-    ref_t: np.ndarray,
-    ref_q: np.ndarray,
+    out_t: FloatArray,
+    out_q: FloatArray,
+    ref_t: FloatArray,
+    ref_q: FloatArray,
     max_lag: float = 0.5,
     step: float = 0.0005,
 ) -> LatencyResult:
@@ -58,7 +59,7 @@ def latency(
     ``ref_t`` should already be restricted to samples whose ``t + max_lag`` lies inside the output.
     """
     lags = np.arange(0.0, max_lag + 0.5 * step, step)
-    errors = np.array([tracking_error_at_lag(out_t, out_q, ref_t, ref_q, lag).mean() for lag in lags])
+    errors = np.array([tracking_error_at_lag(out_t, out_q, ref_t, ref_q, float(lag)).mean() for lag in lags])
     k = int(np.argmin(errors))
     best = lags[k]
     if 0 < k < len(lags) - 1:
@@ -66,13 +67,13 @@ def latency(
         denom = e0 - 2 * e1 + e2
         if denom > 0:
             best = lags[k] + 0.5 * step * (e0 - e2) / denom
-    at_best = tracking_error_at_lag(out_t, out_q, ref_t, ref_q, best)
+    at_best = tracking_error_at_lag(out_t, out_q, ref_t, ref_q, float(best))
     return LatencyResult(
         latency=float(best), error=float(at_best.mean()), max_error=float(at_best.max()), error_lag0=float(errors[0])
     )
 
 
-def feasible_samples(ref_t: np.ndarray, ref_q: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
+def feasible_samples(ref_t: FloatArray, ref_q: FloatArray, velocity: FloatArray, acceleration: FloatArray) -> BoolArray:
     """``(len(ref_t),)`` bool: samples where the reference moves within ``velocity`` and ``acceleration`` on every joint.
 
     Why: a robot held to its limits must lag an operator who moves faster; that lag is the limit's, not the
@@ -96,7 +97,7 @@ def feasible_samples(ref_t: np.ndarray, ref_q: np.ndarray, velocity: np.ndarray,
 
 
 def masked_error(
-    out_t: np.ndarray, out_q: np.ndarray, ref_t: np.ndarray, ref_q: np.ndarray, lag: float, mask: np.ndarray
+    out_t: FloatArray, out_q: FloatArray, ref_t: FloatArray, ref_q: FloatArray, lag: float, mask: BoolArray
 ) -> float:
     """Mean ``|y(t_i + lag) - u_i|`` over the samples in ``mask`` (NaN when none is)."""
     if not np.any(mask):
@@ -104,7 +105,7 @@ def masked_error(
     return float(tracking_error_at_lag(out_t, out_q, ref_t[mask], ref_q[mask], lag).mean())
 
 
-def limit_violations(y: np.ndarray, dt: float, limits: JointLimits, rel_tol: float = 1e-6) -> int:
+def limit_violations(y: FloatArray, dt: float, limits: JointLimits, rel_tol: float = 1e-6) -> int:
     """Samples x joints where position, velocity, acceleration or jerk (finite differences) exceed the limits."""
     tol = 1.0 + rel_tol
     count = int(np.count_nonzero((y < limits.lower - 1e-9) | (y > limits.upper + 1e-9)))
@@ -115,5 +116,5 @@ def limit_violations(y: np.ndarray, dt: float, limits: JointLimits, rel_tol: flo
     return count
 
 
-def nonfinite(y: np.ndarray) -> int:
+def nonfinite(y: FloatArray) -> int:
     return int(np.count_nonzero(~np.isfinite(y)))

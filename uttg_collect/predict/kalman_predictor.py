@@ -36,9 +36,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
+
+from uttg_collect.trajectory.types import FloatArray
 
 
 @dataclass(frozen=True)
@@ -79,13 +82,13 @@ class PredictorConfig:
         return 2 if self.model == "cv" else 3
 
 
-def _transition(dt: float, order: int) -> np.ndarray:
+def _transition(dt: float, order: int) -> FloatArray:
     if order == 2:
         return np.array([[1.0, dt], [0.0, 1.0]])
     return np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
 
 
-def _process_noise(dt: float, order: int, q_c: float) -> np.ndarray:
+def _process_noise(dt: float, order: int, q_c: float) -> FloatArray:
     """Discretized continuous white-noise model (white acceleration for CV, white jerk for CA)."""
     if order == 2:
         return q_c * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
@@ -114,7 +117,7 @@ class KalmanPredictor:
     def reset(self) -> None:
         self._t: float | None = None
         # the prediction as it stood when the newest sample came in: (stamp, state at that stamp)
-        self._previous: tuple[float, np.ndarray] | None = None
+        self._previous: tuple[float, FloatArray] | None = None
         self._samples = 0
 
     @property
@@ -125,14 +128,14 @@ class KalmanPredictor:
     def last_stamp(self) -> float | None:
         return self._t
 
-    def _block(self, small: np.ndarray) -> np.ndarray:
-        return np.kron(self._eye, small)
+    def _block(self, small: FloatArray) -> FloatArray:
+        return cast(FloatArray, np.kron(self._eye, small))  # float64 in, float64 out
 
-    def _shift(self, x: np.ndarray, dt: float) -> np.ndarray:
+    def _shift(self, x: FloatArray, dt: float) -> FloatArray:
         """The state's polynomial re-expressed ``dt`` later (exact: a polynomial's Taylor shift)."""
         return self._block(_transition(dt, self.config.order)) @ x
 
-    def update(self, t: float, q: np.ndarray) -> None:
+    def update(self, t: float, q: FloatArray) -> None:
         cfg = self.config
         order = cfg.order
         t = float(t)
@@ -153,7 +156,7 @@ class KalmanPredictor:
             self._filter.P = self._block(p0)
         else:
             dt = t - self._t
-            self._previous = (t, self._blended_state(t))
+            self._previous = (t, self._blended_state(t, self._t))
             self._filter.predict(F=self._block(_transition(dt, order)), Q=self._block(_process_noise(dt, order, cfg.process_noise)))
             self._filter.update(q.reshape(-1, 1))
         self._t = t
@@ -166,16 +169,17 @@ class KalmanPredictor:
             return 1.0
         return min(max((now - self._t) / blend, 0.0), 1.0)
 
-    def _blended_state(self, at: float) -> np.ndarray:
-        """The state whose extrapolation is the (blended) prediction as of ``now = at``, expressed at ``at``."""
-        current = self._shift(self._filter.x, at - self._t)
+    def _blended_state(self, at: float, newest: float) -> FloatArray:
+        """The state whose extrapolation is the (blended) prediction as of ``now = at``, expressed at ``at``
+        (``newest``: the stamp of the newest sample, ``self._t``)."""
+        current = self._shift(self._filter.x, at - newest)
         alpha = self._alpha(at)
-        if alpha >= 1.0:
+        if alpha >= 1.0 or self._previous is None:  # alpha < 1 only with a previous prediction
             return current
         stamp, x = self._previous
         return alpha * current + (1.0 - alpha) * self._shift(x, at - stamp)
 
-    def _extrapolate(self, stamp: float, x: np.ndarray, t: float) -> np.ndarray:
+    def _extrapolate(self, stamp: float, x: FloatArray, t: float) -> FloatArray:
         h = max(float(t) - stamp, 0.0)
         state = x.reshape(self.num_joints, self.config.order)
         out = state[:, 0] + h * state[:, 1]
@@ -183,27 +187,30 @@ class KalmanPredictor:
             out = out + 0.5 * h * h * state[:, 2]
         return out
 
-    def predict(self, t: float, now: float | None = None) -> np.ndarray | None:
+    def predict(self, t: float, now: float | None = None) -> FloatArray | None:
         """Expected input at time ``t`` (extrapolated from the last sample), or None while not ready.
 
         With ``blend_periods`` > 0 and ``now`` given, the prediction cross-fades from the one that stood
         when the newest sample came in to the current one as ``now`` advances past that sample.
         """
-        if not self.ready:
+        if not self.ready or self._t is None:  # ready: at least one sample, so a stamp
             return None
         current = self._extrapolate(self._t, self._filter.x, t)
         alpha = self._alpha(now)
-        if alpha >= 1.0:
+        if alpha >= 1.0 or self._previous is None:  # alpha < 1 only with a previous prediction
             return current
-        return alpha * current + (1.0 - alpha) * self._extrapolate(*self._previous, t)
+        stamp, x = self._previous
+        return alpha * current + (1.0 - alpha) * self._extrapolate(stamp, x, t)
 
-    def velocity(self) -> np.ndarray | None:
+    def velocity(self) -> FloatArray | None:
         if self._t is None:
             return None
-        return self._filter.x.reshape(self.num_joints, self.config.order)[:, 1].copy()
+        velocity: FloatArray = self._filter.x.reshape(self.num_joints, self.config.order)[:, 1].copy()
+        return velocity
 
-    def acceleration(self) -> np.ndarray | None:
+    def acceleration(self) -> FloatArray | None:
         """Estimated acceleration ("ca" model), or None ("cv" or no sample yet)."""
         if self._t is None or self.config.order != 3:
             return None
-        return self._filter.x.reshape(self.num_joints, 3)[:, 2].copy()
+        acceleration: FloatArray = self._filter.x.reshape(self.num_joints, 3)[:, 2].copy()
+        return acceleration

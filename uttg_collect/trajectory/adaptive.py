@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from uttg_collect.trajectory.types import FloatArray
 
-def lead_factor(speed: np.ndarray, lead_speed: float) -> np.ndarray:
+
+def lead_factor(speed: FloatArray | float, lead_speed: float) -> FloatArray:
     """Fraction ``(J,)`` of the predictor's lead a joint moving at ``speed`` [rad/s] gets: 0 at rest, -> 1 fast,
     strictly increasing in ``|speed|``; ``lead_speed`` [rad/s] is the speed that gets half of it."""
-    speed = np.abs(np.asarray(speed, dtype=float))
-    return speed / (speed + lead_speed)
+    magnitude: FloatArray = np.abs(np.asarray(speed, dtype=float))
+    return magnitude / (magnitude + lead_speed)

@@ -14,16 +14,17 @@ import ruckig
 
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.types import FloatArray
 
 # Ruckig needs finite limits; "unlimited" joints get a value no human motion reaches.
 _UNLIMITED = 1e6
 
 
 class ZeroOrderHold(Follower):
-    def _reset(self, t: float, q: np.ndarray) -> None:
+    def _reset(self, t: float, q: FloatArray) -> None:
         self._q = q
 
-    def _push(self, t: float, q: np.ndarray) -> None:
+    def _push(self, t: float, q: FloatArray) -> None:
         self._q = q
 
     def _state(self, t: float) -> State:
@@ -36,13 +37,13 @@ class LinearInterpolation(Follower):
         super().__init__(limits)
         self.input_period = float(input_period)
 
-    def _reset(self, t: float, q: np.ndarray) -> None:
+    def _reset(self, t: float, q: FloatArray) -> None:
         self._from = q
         self._to = q
         self._start = t
         self._pending = False
 
-    def _push(self, t: float, q: np.ndarray) -> None:
+    def _push(self, t: float, q: FloatArray) -> None:
         self._to_next = q
         self._pending = True
 
@@ -59,7 +60,7 @@ class LinearInterpolation(Follower):
         velocity = (self._to - self._from) / self.input_period
         return self._position(t), velocity, np.zeros_like(velocity)
 
-    def _position(self, t: float) -> np.ndarray:
+    def _position(self, t: float) -> FloatArray:
         u = min(max((t - self._start) / self.input_period, 0.0), 1.0)
         return self._from + u * (self._to - self._from)
 
@@ -76,12 +77,12 @@ class RuckigTracker(Follower):
         self._trajectory = ruckig.Trajectory(n)
         self.failures = 0  # calculations Ruckig refused
 
-    def _reset(self, t: float, q: np.ndarray) -> None:
+    def _reset(self, t: float, q: FloatArray) -> None:
         self._rest = q
-        self._start = None
-        self._target = None
+        self._start: float | None = None
+        self._target: FloatArray | None = None
 
-    def _push(self, t: float, q: np.ndarray) -> None:
+    def _push(self, t: float, q: FloatArray) -> None:
         self._target = q
 
     def _state(self, t: float) -> State:

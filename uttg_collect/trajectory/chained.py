@@ -7,13 +7,12 @@ always feasible and C2 (both sides of the seam are at rest).
 
 from __future__ import annotations
 
-import numpy as np
-
-from uttg_collect.trajectory.piecewise import PiecewisePolynomial
+from uttg_collect.trajectory.piecewise import PiecewisePolynomial, Trajectory
+from uttg_collect.trajectory.types import FloatArray
 
 
 class ChainedTrajectory:
-    def __init__(self, first, second) -> None:
+    def __init__(self, first: Trajectory, second: Trajectory) -> None:
         self.first = first
         self.second = second
         self.start_time = first.start_time
@@ -23,11 +22,11 @@ class ChainedTrajectory:
         return self.second.end_time
 
     @property
-    def end_position(self) -> np.ndarray:
+    def end_position(self) -> FloatArray:
         return self.second.end_position
 
     def piecewise(self) -> PiecewisePolynomial:
         return self.first.piecewise().then(self.second.piecewise())
 
-    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def state(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         return self.first.state(t) if t < self.second.start_time else self.second.state(t)

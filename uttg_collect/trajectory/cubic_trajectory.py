@@ -13,6 +13,7 @@ import numpy as np
 
 from uttg_collect.trajectory.piecewise import PiecewisePolynomial
 from uttg_collect.trajectory.smoothing_spline import SplineSolution
+from uttg_collect.trajectory.types import FloatArray
 
 _PLUS_MINUS = np.array([[1.0], [-1.0]])
 
@@ -21,9 +22,9 @@ _PLUS_MINUS = np.array([[1.0], [-1.0]])
 class PiecePeaks:
     """Per piece ``(N, J)`` peak |velocity| (interior + end, excluding the start), |acceleration|, |jerk|."""
 
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    jerk: np.ndarray
+    velocity: FloatArray
+    acceleration: FloatArray
+    jerk: FloatArray
 
 
 class CubicTrajectory:
@@ -50,11 +51,12 @@ class CubicTrajectory:
         return self.start_time + self.duration
 
     @property
-    def end_position(self) -> np.ndarray:
-        return self.values[-1]
+    def end_position(self) -> FloatArray:
+        end: FloatArray = self.values[-1]
+        return end
 
     @property
-    def knot_velocities(self) -> np.ndarray:
+    def knot_velocities(self) -> FloatArray:
         """Velocity at each knot ``(N+1, J)`` (the last is the terminal velocity)."""
         k = len(self.intervals) - 1
         end = self._b[k] + self.accelerations[k] * self.intervals[k] + 0.5 * self._j[k] * self.intervals[k] ** 2
@@ -66,7 +68,7 @@ class CubicTrajectory:
         k = min(max(k, 0), len(self.intervals) - 1)
         return k, tau - self.times[k]
 
-    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def state(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position, velocity, acceleration at absolute time ``t``."""
         tau = t - self.start_time
         if tau <= 0.0:
@@ -87,27 +89,28 @@ class CubicTrajectory:
         return PiecewisePolynomial.from_pieces(self.start_time + self.times[:-1], self.start_time + self.times[1:],
                                                coeffs)
 
-    def jerk(self, t: float) -> np.ndarray:
+    def jerk(self, t: float) -> FloatArray:
         """Jerk at ``t`` (constant on each piece, zero outside the plan)."""
         tau = t - self.start_time
         if tau < 0.0 or tau >= self.times[-1]:
             return np.zeros_like(self.values[-1])
-        return self._j[self._locate(t)[0]].copy()
+        jerk: FloatArray = self._j[self._locate(t)[0]].copy()
+        return jerk
 
-    def sample(self, times: np.ndarray) -> np.ndarray:
+    def sample(self, times: FloatArray) -> FloatArray:
         """Positions ``(len(times), J)``: vectorized, for plots and tests."""
         tau = np.clip(np.asarray(times, dtype=float) - self.start_time, 0.0, self.times[-1])
         k = np.clip(np.searchsorted(self.times, tau, side="right") - 1, 0, len(self.intervals) - 1)
         x = (tau - self.times[k])[:, None]
         return self.values[k] + x * (self._b[k] + x * (0.5 * self.accelerations[k] + x * self._j[k] / 6.0))
 
-    def position_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+    def position_bounds(self) -> tuple[FloatArray, FloatArray]:
         """Cheap outer bounds of the position per joint (triangle inequality on each piece)."""
         dt = self.intervals[:, None]
         reach = np.abs(self._b) * dt + np.abs(self.accelerations[:-1]) * dt**2 / 2 + np.abs(self._j) * dt**3 / 6
         return (self.values[:-1] - reach).min(axis=0), (self.values[:-1] + reach).max(axis=0)
 
-    def position_range(self) -> tuple[np.ndarray, np.ndarray]:
+    def position_range(self) -> tuple[FloatArray, FloatArray]:
         """Exact minimum and maximum position per joint ``(J,)`` over the whole plan."""
         s, b, m, j = self.values[:-1], self._b, self.accelerations[:-1], self._j
         dt = self.intervals[:, None]
@@ -128,7 +131,7 @@ class CubicTrajectory:
             hi = np.maximum(hi, np.where(ok, value, -np.inf).max(axis=0))
         return lo, hi
 
-    def stays_within(self, lower: np.ndarray, upper: np.ndarray) -> bool:
+    def stays_within(self, lower: FloatArray, upper: FloatArray) -> bool:
         """True if every position of the plan lies in ``[lower, upper]`` (per joint): the verdict of
         ``position_range`` against those bounds, at a fraction of the cost.
 

@@ -24,8 +24,9 @@ import numpy as np
 from uttg_collect.errors import UttgError
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.piecewise import GroupedPlan
+from uttg_collect.trajectory.types import FloatArray
 
-State = tuple[np.ndarray, np.ndarray, np.ndarray]
+State = tuple[FloatArray, FloatArray, FloatArray]
 
 
 class InvalidTargetError(UttgError, ValueError):
@@ -84,14 +85,14 @@ class Follower(ABC):
     def num_joints(self) -> int:
         return self.limits.num_joints
 
-    def reset(self, t: float, q: np.ndarray) -> None:
+    def reset(self, t: float, q: FloatArray) -> None:
         """Start from the robot's actual (resting) position ``q`` at time ``t``."""
         q = self._validated(q)
         self._last_push_t = None
         self._last_time = float(t)
         self._reset(float(t), q)
 
-    def push(self, t: float, q: np.ndarray) -> PushStatus:
+    def push(self, t: float, q: FloatArray) -> PushStatus:
         """Add the operator's target ``q`` stamped ``t``; returns what happened to it."""
         q = self._validated(q)
         t = float(t)
@@ -154,7 +155,7 @@ class Follower(ABC):
     def restore(self, checkpoint: object) -> None:
         vars(self).update(checkpoint)  # type: ignore[call-overload]
 
-    def _validated(self, q: np.ndarray) -> np.ndarray:
+    def _validated(self, q: FloatArray) -> FloatArray:
         arr = np.asarray(q, dtype=float)
         if arr.shape != (self.num_joints,):
             raise InvalidTargetError(
@@ -166,10 +167,10 @@ class Follower(ABC):
         return arr.copy()
 
     @abstractmethod
-    def _reset(self, t: float, q: np.ndarray) -> None: ...
+    def _reset(self, t: float, q: FloatArray) -> None: ...
 
     @abstractmethod
-    def _push(self, t: float, q: np.ndarray) -> None: ...
+    def _push(self, t: float, q: FloatArray) -> None: ...
 
     @abstractmethod
     def _state(self, t: float) -> State: ...

@@ -21,7 +21,7 @@ from __future__ import annotations
 import enum
 from collections import deque
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, cast
 
 import numpy as np
 
@@ -30,9 +30,10 @@ from uttg_collect.trajectory.chained import ChainedTrajectory
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.one_euro import OneEuroFilter
-from uttg_collect.trajectory.piecewise import GroupedPlan, PiecewisePolynomial
+from uttg_collect.trajectory.piecewise import GroupedPlan, PiecewisePolynomial, Trajectory
 from uttg_collect.trajectory.plan_builder import PlanRequest, build_plan
 from uttg_collect.trajectory.ptp import plan_ptp
+from uttg_collect.trajectory.types import FloatArray
 
 
 class Mode(enum.Enum):
@@ -51,9 +52,9 @@ class MotionPredictor(Protocol):
 
     def reset(self) -> None: ...
 
-    def update(self, t: float, q: np.ndarray) -> None: ...
+    def update(self, t: float, q: FloatArray) -> None: ...
 
-    def predict(self, t: float, now: float | None = None) -> np.ndarray | None:
+    def predict(self, t: float, now: float | None = None) -> FloatArray | None:
         """Predicted target at absolute time ``t`` as known at time ``now``, or None while not ready."""
         ...
 
@@ -139,22 +140,22 @@ class OnlineGenerator(Follower):
         self.config = config
         self.predictor = predictor
         self.rejected_plans = 0
-        self._plan = None
-        self._queue: deque[tuple[float, np.ndarray]] = deque()
-        self._newest: tuple[float, np.ndarray] | None = None
+        self._plan: Trajectory | None = None
+        self._queue: deque[tuple[float, FloatArray]] = deque()
+        self._newest: tuple[float, FloatArray] | None = None
         self._newest_arrival = -np.inf
         self._fresh = False
         self._chasing = False  # the last rapid plan had targets pulled back into reach (reach_fraction)
         self._renewal = np.inf
         self._renewal_knot = np.inf
         self._last_plan_t = -np.inf
-        self._hold = None
+        self._hold: FloatArray | None = None
         # One Euro filter on the samples (its output is used only when adaptive_min_cutoff is set; its speed
         # estimate also serves lead_speed)
         self._euro = OneEuroFilter(config.adaptive_min_cutoff or 1.0, config.adaptive_beta, config.adaptive_d_cutoff)
 
     # -- Follower hooks -------------------------------------------------------------------------
-    def _reset(self, t: float, q: np.ndarray) -> None:
+    def _reset(self, t: float, q: FloatArray) -> None:
         self._plan = None
         self._hold = q
         self._queue.clear()
@@ -167,7 +168,7 @@ class OnlineGenerator(Follower):
         if self.predictor is not None:
             self.predictor.reset()
 
-    def _push(self, t: float, q: np.ndarray) -> None:
+    def _push(self, t: float, q: FloatArray) -> None:
         if self.config.adaptive_min_cutoff is not None or self.config.lead_speed is not None:
             filtered = self._euro(t, q)
             if self.config.adaptive_min_cutoff is not None:
@@ -189,11 +190,12 @@ class OnlineGenerator(Follower):
             if self._newest is None:
                 zeros = np.zeros_like(self._hold)
                 return self._hold.copy(), zeros, zeros.copy()
-            self._start_with_ptp(t)
+            self._start_with_ptp(t, self._hold, self._newest[1])
         if self.config.mode is Mode.PRECISE:
             self._advance_precise(t)
         else:
             self._advance_rapid(t)
+        assert self._plan is not None  # the start-up move above
         return self._plan.state(t)
 
     def plan(self) -> GroupedPlan | None:
@@ -212,39 +214,42 @@ class OnlineGenerator(Follower):
             self._renewal = float(t)
 
     # -- start-up ---------------------------------------------------------------------------------
-    def _start_with_ptp(self, t: float) -> None:
+    def _start_with_ptp(self, t: float, hold: FloatArray, newest: FloatArray) -> None:
         if self.config.mode is Mode.PRECISE:
             _, target = self._queue.popleft()
         else:
-            target = self._newest[1]
+            target = newest
             self._fresh = False
-        zeros = np.zeros_like(self._hold)
-        self._move_to(t, self._hold, zeros, zeros, target)
+        zeros = np.zeros_like(hold)
+        self._move_to(t, hold, zeros, zeros, target)
 
-    def _move_to(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, target: np.ndarray) -> None:
+    def _move_to(self, t: float, q: FloatArray, qd: FloatArray, qdd: FloatArray, target: FloatArray) -> None:
         """Synchronized quintic from the current state to ``target`` at rest; the mode loop resumes after it.
 
         When no quintic from the moving state fits the limits, the running plan finishes its stop first.
         """
         move = plan_ptp(t, q, target, self.limits, qd, qdd, min_duration=self.config.output_period)
         if move.max_ratio(self.limits) > 1.0 + 1e-6 or not self.limits.contains_range(*move.position_range(), q):
+            assert self._plan is not None  # from rest (the start-up move) the rest-to-rest quintic always fits
             rest_time = self._plan.end_time
             rest_q = self._plan.state(rest_time)[0]
             then = plan_ptp(rest_time, rest_q, target, self.limits, min_duration=self.config.output_period)
-            move = ChainedTrajectory(self._plan, then)
-        self._plan = move
+            self._plan = ChainedTrajectory(self._plan, then)
+        else:
+            self._plan = move
         self._chasing = False  # the quintic ends exactly at the target
         self._renewal = self._plan.end_time
         self._last_plan_t = t
         self.stats.plans += 1
 
-    def _is_jump(self, q: np.ndarray, target: np.ndarray) -> bool:
+    def _is_jump(self, q: FloatArray, target: FloatArray) -> bool:
         """A target that even full speed needs several input periods to reach: handled like the start-up move."""
         travel = float(np.max(np.abs(target - q) / self.limits.velocity))
         return travel > self.config.jump_periods * self.config.input_period
 
     # -- precise mode -----------------------------------------------------------------------------
     def _advance_precise(self, t: float) -> None:
+        assert self._plan is not None  # _state starts one
         cfg = self.config
         while True:
             if self._renewal <= t:
@@ -265,8 +270,8 @@ class OnlineGenerator(Follower):
             first = cfg.input_period * float(np.clip(cfg.lookahead / depth, 0.5, 2.0))
             n = min(depth, cfg.max_queue)
             targets = [self._queue[i][1] for i in range(n)]
-            times = switch + first + cfg.input_period * np.arange(n)
-            weights = np.ones(n)
+            times = cast(FloatArray, switch + first + cfg.input_period * np.arange(n))
+            weights: FloatArray = np.ones(n)
             for k in range(cfg.prediction_points):
                 predicted = self._prediction(switch, self._queue[n - 1][0] + cfg.horizon + k * cfg.input_period)
                 if predicted is None:
@@ -294,6 +299,7 @@ class OnlineGenerator(Follower):
             return
         self._fresh = False
         self._last_plan_t = t
+        assert self._plan is not None and self._newest is not None  # _state starts a plan from an input
         newest = self._newest[1]
         if cfg.grid_latency is not None:
             # Knots on a grid anchored at the newest sample's arrival: between samples every re-plan sees the
@@ -302,17 +308,17 @@ class OnlineGenerator(Follower):
             # target is still the operator at (knot - grid_latency) in the stamps' time, so a predictor
             # extrapolates across the delay and the hold-the-newest variant simply lags by it.
             anchor = self._newest_arrival
-            grid = anchor + cfg.grid_latency + cfg.spacing * np.arange(0, cfg.prediction_points + 2)
+            grid = cast(FloatArray, anchor + cfg.grid_latency + cfg.spacing * np.arange(0, cfg.prediction_points + 2))
             grid = grid[grid - t >= cfg.output_period][: cfg.prediction_points + 1]
             if len(grid) == 0:
                 if not self._chasing:
                     return
                 # The grid has passed but a pulled-back plan stopped short: chase on a receding horizon.
-                grid = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
+                grid = cast(FloatArray, t + cfg.spacing * np.arange(1, cfg.prediction_points + 2))
             times = grid
         else:
-            times = t + cfg.spacing * np.arange(1, cfg.prediction_points + 2)
-        targets = np.empty((len(times), self.num_joints))
+            times = cast(FloatArray, t + cfg.spacing * np.arange(1, cfg.prediction_points + 2))
+        targets: FloatArray = np.empty((len(times), self.num_joints))
         weights = np.ones(len(times))
         weights[1:] = cfg.prediction_weight
         for k, tk in enumerate(times):
@@ -340,8 +346,8 @@ class OnlineGenerator(Follower):
         self._solve(PlanRequest(t, q, qd, qdd, times, targets, weights))
 
     def _within_reach(
-        self, q: np.ndarray, qd: np.ndarray, horizon: np.ndarray, targets: np.ndarray, fraction: float
-    ) -> np.ndarray:
+        self, q: FloatArray, qd: FloatArray, horizon: FloatArray, targets: FloatArray, fraction: float
+    ) -> FloatArray:
         """Clamp each knot target to ``fraction`` of the displacement reachable by its time.
 
         Reachable = accelerate at the acceleration limit from the current velocity up to the velocity limit
@@ -351,7 +357,7 @@ class OnlineGenerator(Follower):
         lim = self.limits
         tau = horizon[:, None]
 
-        def reach(v0: np.ndarray) -> np.ndarray:
+        def reach(v0: FloatArray) -> FloatArray:
             v0 = np.minimum(v0, lim.velocity)
             with np.errstate(invalid="ignore", divide="ignore"):
                 t_acc = np.clip((lim.velocity - v0) / lim.acceleration, 0.0, None)
@@ -364,7 +370,7 @@ class OnlineGenerator(Follower):
         return np.clip(targets, down, up)
 
     # -- shared -----------------------------------------------------------------------------------
-    def _prediction(self, now: float, at: float) -> np.ndarray | None:
+    def _prediction(self, now: float, at: float) -> FloatArray | None:
         if self.predictor is None or self._newest is None:
             return None
         # Stale = no input *arrived* for a while (a constant transport delay is not staleness).

@@ -9,12 +9,14 @@ follower of the same method; validation, clipping and stamp checks happen once, 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import cast
 
 import numpy as np
 
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.piecewise import GroupedPlan
+from uttg_collect.trajectory.types import FloatArray
 
 
 class GroupedFollower(Follower):
@@ -60,16 +62,16 @@ class GroupedFollower(Follower):
         return super().checkpoint(), [member.checkpoint() for member in self.members]
 
     def restore(self, checkpoint: object) -> None:
-        own, members = checkpoint  # type: ignore[misc]
+        own, members = cast(tuple[object, list[object]], checkpoint)
         super().restore(own)
         for member, saved in zip(self.members, members):
             member.restore(saved)
 
-    def _reset(self, t: float, q: np.ndarray) -> None:
+    def _reset(self, t: float, q: FloatArray) -> None:
         for group, member in zip(self.groups, self.members):
             member.reset(t, q[group])
 
-    def _push(self, t: float, q: np.ndarray) -> None:
+    def _push(self, t: float, q: FloatArray) -> None:
         for group, member in zip(self.groups, self.members):
             member.push(t, q[group])
         self.stats.plans = self.plans

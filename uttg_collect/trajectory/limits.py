@@ -12,6 +12,7 @@ from functools import cached_property
 import numpy as np
 
 from uttg_collect.errors import UttgError
+from uttg_collect.trajectory.types import FloatArray, IntArray
 
 POSITION_TOLERANCE = 1e-9  # rad: round-off allowance of the position-limit checks
 
@@ -24,11 +25,11 @@ class PlanningTerms:
     binds); the braking terms give ``|v|/a + a/j`` for the joints where it is finite and ``-inf`` elsewhere.
     """
 
-    inv_velocity: np.ndarray
-    inv_acceleration: np.ndarray
-    inv_jerk: np.ndarray
-    brake_inv_acceleration: np.ndarray
-    brake_ramp: np.ndarray
+    inv_velocity: FloatArray
+    inv_acceleration: FloatArray
+    inv_jerk: FloatArray
+    brake_inv_acceleration: FloatArray
+    brake_ramp: FloatArray
     finite_velocity_or_acceleration: bool
     finite_jerk: bool
 
@@ -44,11 +45,11 @@ class JointLimits:
     ``velocity``/``acceleration``/``jerk`` are magnitudes (> 0, ``inf`` allowed = unlimited).
     """
 
-    lower: np.ndarray
-    upper: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    jerk: np.ndarray
+    lower: FloatArray
+    upper: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+    jerk: FloatArray
     names: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
@@ -119,7 +120,7 @@ class JointLimits:
             names=self.names,
         )
 
-    def subset(self, indices: list[int] | np.ndarray) -> JointLimits:
+    def subset(self, indices: list[int] | IntArray) -> JointLimits:
         """Limits of a subset of joints, in the given order."""
         idx = np.asarray(indices, dtype=int)
         names = tuple(self.names[i] for i in idx) if self.names else ()
@@ -127,12 +128,12 @@ class JointLimits:
             self.lower[idx], self.upper[idx], self.velocity[idx], self.acceleration[idx], self.jerk[idx], names
         )
 
-    def clip_position(self, q: np.ndarray) -> tuple[np.ndarray, int]:
+    def clip_position(self, q: FloatArray) -> tuple[FloatArray, int]:
         """Clip ``q`` into ``[lower, upper]``; returns the clipped copy and how many joints were out of range."""
         clipped = np.clip(q, self.lower, self.upper)
         return clipped, int(np.count_nonzero(clipped != q))
 
-    def contains_range(self, lo: np.ndarray, hi: np.ndarray, start: np.ndarray | None = None) -> bool:
+    def contains_range(self, lo: FloatArray, hi: FloatArray, start: FloatArray | None = None) -> bool:
         """True if a motion spanning ``[lo, hi]`` per joint stays inside the position limits.
 
         A motion that starts outside (e.g. a robot parked beyond a tightened limit) may stay as far out as
@@ -141,7 +142,7 @@ class JointLimits:
         lower, upper = self.allowed_range(start)
         return bool(np.all(lo >= lower) and np.all(hi <= upper))
 
-    def allowed_range(self, start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def allowed_range(self, start: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         """Per-joint bounds a motion from ``start`` may reach: the limits widened to ``start`` and by
         ``POSITION_TOLERANCE`` (the bounds ``contains_range`` checks against)."""
         lower, upper = self.lower, self.upper

@@ -18,9 +18,10 @@ import numpy as np
 
 from uttg_collect.trajectory.baselines import LinearInterpolation
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.types import FloatArray
 
 
-def smoothing_factor(cutoff: np.ndarray | float, dt: float) -> np.ndarray | float:
+def smoothing_factor(cutoff: FloatArray | float, dt: float) -> FloatArray | float:
     """alpha of the exponential smoother equivalent to a first-order low-pass at ``cutoff`` Hz over ``dt`` s."""
     tau = 1.0 / (2.0 * math.pi * np.asarray(cutoff, dtype=float))
     return 1.0 / (1.0 + tau / dt)
@@ -48,15 +49,15 @@ class OneEuroFilter:
     def reset(self) -> None:
         """Forget the history: the next sample passes through unchanged."""
         self._t: float | None = None
-        self._x: np.ndarray | None = None
-        self._dx: np.ndarray | None = None
+        self._x: FloatArray | None = None
+        self._dx: FloatArray | None = None
 
     @property
-    def speed(self) -> np.ndarray | float:
+    def speed(self) -> FloatArray | float:
         """The low-passed speed estimate ``dx_hat`` [units/s] (0 before the second sample)."""
         return 0.0 if self._dx is None else self._dx.copy()
 
-    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+    def __call__(self, t: float, x: FloatArray) -> FloatArray:
         """The filtered value of sample ``x`` stamped ``t`` [s]; stamps must increase."""
         x = np.asarray(x, dtype=float)
         if self._t is None or self._x is None or self._dx is None:
@@ -94,9 +95,9 @@ class OneEuroInterpolation(LinearInterpolation):
         super().__init__(limits, input_period)
         self.filter = OneEuroFilter(min_cutoff, beta, d_cutoff)
 
-    def _reset(self, t: float, q: np.ndarray) -> None:
+    def _reset(self, t: float, q: FloatArray) -> None:
         self.filter.reset()
         super()._reset(t, q)
 
-    def _push(self, t: float, q: np.ndarray) -> None:
+    def _push(self, t: float, q: FloatArray) -> None:
         super()._push(t, self.filter(t, q))

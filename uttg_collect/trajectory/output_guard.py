@@ -20,6 +20,7 @@ import numpy as np
 import ruckig
 
 from uttg_collect.trajectory.limits import JointLimits
+from uttg_collect.trajectory.types import FloatArray
 
 #: relative slack of the pass-through check (the plans are time-scaled to within 1e-6 of the limits)
 REL_TOL = 1e-6
@@ -47,7 +48,7 @@ class OutputGuard:
         self.acted = 0
         self.reset(np.zeros(n))
 
-    def reset(self, q: np.ndarray) -> None:
+    def reset(self, q: FloatArray) -> None:
         """The robot is at rest at ``q``."""
         q = np.asarray(q, dtype=float)
         self._sent = [q.copy(), q.copy(), q.copy()]  # last three positions sent, newest first
@@ -55,15 +56,15 @@ class OutputGuard:
         self.acted = 0
 
     @property
-    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def state(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position, velocity, acceleration of the command last sent."""
         return self._state
 
-    def command(self, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None) -> np.ndarray:
+    def command(self, q: FloatArray, qd: FloatArray | None = None, qdd: FloatArray | None = None) -> FloatArray:
         """The command to send this tick for the desired state; ``qd``/``qdd`` default to finite differences."""
         q = np.asarray(q, dtype=float)
         moving = qd is not None and qdd is not None
-        if not moving:  # a bare position: its own finite differences stand for the desired motion
+        if qd is None or qdd is None:  # a bare position: its own finite differences stand for the desired motion
             qd = (q - self._sent[0]) / self.dt
             qdd = (qd - (self._sent[0] - self._sent[1]) / self.dt) / self.dt
         if np.all(np.isfinite(q)) and self._passes(q):
@@ -77,7 +78,7 @@ class OutputGuard:
         self._accept(q_next, qd_next, qdd_next)
         return q_next.copy()
 
-    def _passes(self, q: np.ndarray) -> bool:
+    def _passes(self, q: FloatArray) -> bool:
         lim, dt, tol = self.limits, self.dt, 1.0 + REL_TOL
         q1, q2, q3 = self._sent
         if np.any(q < lim.lower - 1e-9) or np.any(q > lim.upper + 1e-9):
@@ -88,8 +89,8 @@ class OutputGuard:
         return bool(np.all(np.abs(v) <= lim.velocity * tol) and np.all(np.abs(a) <= lim.acceleration * tol)
                     and np.all(np.abs(j) <= lim.jerk * tol))
 
-    def _move_toward(self, target: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                     moving: bool) -> tuple[np.ndarray, ...]:
+    def _move_toward(self, target: FloatArray, qd: FloatArray, qdd: FloatArray,
+                     moving: bool) -> tuple[FloatArray, ...]:
         """One tick of Ruckig's move from the sent state to ``target``: arriving with the desired velocity
         and acceleration when they are known (a plan's), else at rest."""
         lim = self.limits
@@ -120,7 +121,7 @@ class OutputGuard:
         # No move could be planned (cannot happen from a state within the limits): brake in place.
         return self._brake()
 
-    def _clamped(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _clamped(self, q: FloatArray) -> tuple[FloatArray, ...]:
         """The nearest step whose finite differences keep the limits; priority position, velocity,
         acceleration, then jerk (the only one that can still be exceeded, when the others force it)."""
         lim, dt = self.limits, self.dt
@@ -133,7 +134,7 @@ class OutputGuard:
         v = (q_next - q1) / dt
         return q_next, v, (v - v1) / dt
 
-    def _brake(self) -> tuple[np.ndarray, ...]:
+    def _brake(self) -> tuple[FloatArray, ...]:
         q0, v0, a0 = self._state
         inp = ruckig.InputParameter(len(q0))
         inp.control_interface = ruckig.ControlInterface.Velocity
@@ -147,6 +148,6 @@ class OutputGuard:
         q, qd, qdd = trajectory.at_time(min(self.dt, trajectory.duration))
         return np.clip(np.asarray(q), self.limits.lower, self.limits.upper), np.asarray(qd), np.asarray(qdd)
 
-    def _accept(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+    def _accept(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> None:
         self._sent = [q.copy(), self._sent[0], self._sent[1]]
         self._state = (q.copy(), qd.copy(), qdd.copy())

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from uttg_collect.errors import UttgError
+from uttg_collect.trajectory.types import FloatArray, IntArray
 
 DEGREE = 5
 WIDTH = DEGREE + 1
@@ -30,8 +32,8 @@ class PlanPackingError(UttgError, ValueError):
 class PiecewisePolynomial:
     """``breaks`` ``(S+1,)`` absolute times, ``coeffs`` ``(S, 6, J)`` power basis in local time."""
 
-    breaks: np.ndarray
-    coeffs: np.ndarray
+    breaks: FloatArray
+    coeffs: FloatArray
 
     def __post_init__(self) -> None:
         if self.coeffs.ndim != 3 or self.coeffs.shape[1] != WIDTH or len(self.breaks) != len(self.coeffs) + 1:
@@ -45,22 +47,22 @@ class PiecewisePolynomial:
     def end_time(self) -> float:
         return float(self.breaks[-1])
 
-    def _piece(self, t: float) -> tuple[np.ndarray, float, bool]:
+    def _piece(self, t: float) -> tuple[FloatArray, float, bool]:
         if t >= self.breaks[-1]:
             return self.coeffs[-1], float(self.breaks[-1] - self.breaks[-2]), True
         k = max(int(np.searchsorted(self.breaks, t, side="right")) - 1, 0)
         return self.coeffs[k], max(float(t - self.breaks[k]), 0.0), False
 
-    def position(self, t: float) -> np.ndarray:
+    def position(self, t: float) -> FloatArray:
         """Position at absolute ``t``: the start before the first piece, the final rest after the last."""
         c, x, _ = self._piece(t)
-        q = c[DEGREE].copy()
+        q: FloatArray = c[DEGREE].copy()
         for i in range(DEGREE - 1, -1, -1):
             q *= x
             q += c[i]
         return q
 
-    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def state(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position, velocity and acceleration at ``t`` (zero velocity and acceleration after the end)."""
         c, x, done = self._piece(t)
         powers = x ** np.arange(WIDTH)
@@ -73,7 +75,7 @@ class PiecewisePolynomial:
         return q, qd, qdd
 
     @classmethod
-    def from_pieces(cls, starts: np.ndarray, ends: np.ndarray, coeffs: np.ndarray) -> PiecewisePolynomial:
+    def from_pieces(cls, starts: FloatArray, ends: FloatArray, coeffs: FloatArray) -> PiecewisePolynomial:
         """Pieces given by start/end times and ``(S, d+1, J)`` coefficients of any degree d <= 5."""
         padded = np.zeros((coeffs.shape[0], WIDTH, coeffs.shape[2]))
         padded[:, : coeffs.shape[1]] = coeffs
@@ -104,11 +106,28 @@ class PiecewisePolynomial:
         return PiecewisePolynomial(self.breaks[k:], self.coeffs[k:])
 
 
+class Trajectory(Protocol):
+    """A running plan as the generator uses it (``CubicTrajectory``, ``QuinticTrajectory``, ``ChainedTrajectory``)."""
+
+    @property
+    def start_time(self) -> float: ...
+
+    @property
+    def end_time(self) -> float: ...
+
+    @property
+    def end_position(self) -> FloatArray: ...
+
+    def state(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]: ...
+
+    def piecewise(self) -> PiecewisePolynomial: ...
+
+
 #: a plan of several independent actuator groups: (joint columns, that group's plan)
-GroupedPlan = Sequence[tuple[np.ndarray, PiecewisePolynomial]]
+GroupedPlan = Sequence[tuple[IntArray, PiecewisePolynomial]]
 
 
-def evaluate_state(plan: GroupedPlan, t: float, num_joints: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def evaluate_state(plan: GroupedPlan, t: float, num_joints: int) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Position, velocity and acceleration ``(num_joints,)`` each of a grouped plan at ``t``."""
     out = np.empty((3, num_joints))
     for columns, poly in plan:
@@ -125,7 +144,7 @@ def flat_size(plan: GroupedPlan) -> int:
     return 1 + sum(2 + len(cols) + len(p.breaks) + p.coeffs.size for cols, p in plan)
 
 
-def to_flat(plan: GroupedPlan, out: np.ndarray) -> int:
+def to_flat(plan: GroupedPlan, out: FloatArray) -> int:
     """Write ``plan`` into ``out`` (float64); returns the number of values used."""
     n = flat_size(plan)
     if n > len(out):
@@ -145,7 +164,7 @@ def to_flat(plan: GroupedPlan, out: np.ndarray) -> int:
     return i
 
 
-def from_flat(flat: np.ndarray) -> list[tuple[np.ndarray, PiecewisePolynomial]]:
+def from_flat(flat: FloatArray) -> list[tuple[IntArray, PiecewisePolynomial]]:
     """Inverse of :func:`to_flat` (copies, so the buffer may be reused)."""
     try:
         groups = int(flat[0])

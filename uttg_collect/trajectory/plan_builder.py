@@ -14,12 +14,13 @@ import numpy as np
 from uttg_collect.trajectory.cubic_trajectory import CubicTrajectory
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.time_scaling import solve_within_limits
+from uttg_collect.trajectory.types import BoolArray, FloatArray
 
 MIN_PIECES = 4
 TAIL_WEIGHT = 0.1
 
 
-def _braking_time(velocity: np.ndarray, limits: JointLimits) -> float:
+def _braking_time(velocity: FloatArray, limits: JointLimits) -> float:
     """Time to stop from ``velocity`` at the acceleration limit, plus the jerk-limited ramps (the slowest
     joint with a finite acceleration limit; 0 if there is none)."""
     terms = limits.planning_terms
@@ -32,25 +33,27 @@ class PlanRequest:
     """Everything a plan depends on; ``knot_times`` are absolute and strictly after ``start_time``."""
 
     start_time: float
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    knot_times: np.ndarray  # (K,)
-    targets: np.ndarray  # (K, J)
-    weights: np.ndarray  # (K,) data weight of each target (1 = real target)
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    knot_times: FloatArray  # (K,)
+    targets: FloatArray  # (K, J)
+    weights: FloatArray  # (K,) data weight of each target (1 = real target)
 
 
 @dataclass(frozen=True)
 class BuiltPlan:
     trajectory: CubicTrajectory
-    knot_times: np.ndarray  # absolute time of each requested target after scaling (K,)
+    knot_times: FloatArray  # absolute time of each requested target after scaling (K,)
     feasible: bool  # within velocity/acceleration/jerk limits
     in_range: bool  # within position limits (or no further out than a start already beyond them)
 
 
-def _insert_points(times: np.ndarray, values: np.ndarray, inv_w: np.ndarray, inserted_inv_w: float):
+def _insert_points(
+    times: FloatArray, values: FloatArray, inv_w: FloatArray, inserted_inv_w: float
+) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
     """Split the longest interval (earliest on ties) at its midpoint until there are MIN_PIECES pieces."""
-    is_original = np.ones(len(times), dtype=bool)
+    is_original: BoolArray = np.ones(len(times), dtype=bool)
     while len(times) - 1 < MIN_PIECES:
         k = int(np.argmax(np.diff(times)))
         mid_t = 0.5 * (times[k] + times[k + 1])

@@ -6,10 +6,14 @@ acceleration and jerk limits, so the move is smooth and arrives together.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
 
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.piecewise import PiecewisePolynomial
+from uttg_collect.trajectory.types import FloatArray
 
 # Peak factors of the rest-to-rest quintic sigma(u) = 10u^3 - 15u^4 + 6u^5.
 _VEL_PEAK = 15.0 / 8.0
@@ -18,7 +22,7 @@ _JERK_PEAK = 60.0
 _DURATION_TOL = 1e-4
 
 
-def rest_to_rest_duration(q0: np.ndarray, qf: np.ndarray, limits: JointLimits, min_duration: float = 0.0) -> float:
+def rest_to_rest_duration(q0: FloatArray, qf: FloatArray, limits: JointLimits, min_duration: float = 0.0) -> float:
     """Minimal synchronized duration T* of the rest-to-rest quintic."""
     dist = np.abs(np.asarray(qf, dtype=float) - np.asarray(q0, dtype=float))
     t_vel = _VEL_PEAK * dist / limits.velocity
@@ -27,7 +31,7 @@ def rest_to_rest_duration(q0: np.ndarray, qf: np.ndarray, limits: JointLimits, m
     return float(max(min_duration, np.max(np.concatenate([t_vel, t_acc, t_jerk]), initial=0.0)))
 
 
-def _coefficients(q0, v0, a0, qf, duration: float) -> np.ndarray:
+def _coefficients(q0: FloatArray, v0: FloatArray, a0: FloatArray, qf: FloatArray, duration: float) -> FloatArray:
     """``(6, J)`` coefficients c_0..c_5 of the quintic from (q0, v0, a0) to (qf, 0, 0) in ``duration``."""
     t = duration
     h = qf - q0
@@ -43,7 +47,9 @@ def _coefficients(q0, v0, a0, qf, duration: float) -> np.ndarray:
     )
 
 
-def _peak_abs(poly_coeffs: np.ndarray, derivative_coeffs: np.ndarray, duration: float) -> float:
+def _peak_abs(
+    poly_coeffs: npt.NDArray[np.floating[Any]], derivative_coeffs: npt.NDArray[np.floating[Any]], duration: float
+) -> float:
     """max |p(t)| on [0, T]: endpoints plus real roots of p' inside."""
     candidates = [0.0, duration]
     trimmed = np.trim_zeros(derivative_coeffs, "b")
@@ -56,7 +62,9 @@ def _peak_abs(poly_coeffs: np.ndarray, derivative_coeffs: np.ndarray, duration: 
 class QuinticTrajectory:
     """Synchronized quintic move; same ``state(t)`` interface as a plan, at rest after ``end_time``."""
 
-    def __init__(self, start_time: float, q0, v0, a0, qf, duration: float) -> None:
+    def __init__(
+        self, start_time: float, q0: FloatArray, v0: FloatArray, a0: FloatArray, qf: FloatArray, duration: float
+    ) -> None:
         self.start_time = float(start_time)
         self.duration = float(duration)
         self.qf = np.asarray(qf, dtype=float).copy()
@@ -67,10 +75,10 @@ class QuinticTrajectory:
         return self.start_time + self.duration
 
     @property
-    def end_position(self) -> np.ndarray:
+    def end_position(self) -> FloatArray:
         return self.qf
 
-    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def state(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         x = min(max(t - self.start_time, 0.0), self.duration)
         if x >= self.duration:
             zeros = np.zeros_like(self.qf)
@@ -86,7 +94,7 @@ class QuinticTrajectory:
         return PiecewisePolynomial.from_pieces(np.array([self.start_time]), np.array([self.end_time]),
                                                self.coeffs[None])
 
-    def position_range(self) -> tuple[np.ndarray, np.ndarray]:
+    def position_range(self) -> tuple[FloatArray, FloatArray]:
         """Exact minimum and maximum position per joint over the move."""
         lo, hi = np.empty(self.coeffs.shape[1]), np.empty(self.coeffs.shape[1])
         for j in range(self.coeffs.shape[1]):
@@ -100,12 +108,13 @@ class QuinticTrajectory:
             lo[j], hi[j] = values.min(), values.max()
         return lo, hi
 
-    def jerk(self, t: float) -> np.ndarray:
+    def jerk(self, t: float) -> FloatArray:
         x = min(max(t - self.start_time, 0.0), self.duration)
         if x >= self.duration or t < self.start_time:
             return np.zeros_like(self.qf)
         c = self.coeffs
-        return 6 * c[3] + x * (24 * c[4] + x * 60 * c[5])
+        jerk: FloatArray = 6 * c[3] + x * (24 * c[4] + x * 60 * c[5])
+        return jerk
 
     def max_ratio(self, limits: JointLimits) -> float:
         """Largest (peak / limit) over joints and derivatives (velocity, acceleration, jerk)."""
@@ -127,11 +136,11 @@ class QuinticTrajectory:
 
 def plan_ptp(
     start_time: float,
-    q0: np.ndarray,
-    qf: np.ndarray,
+    q0: FloatArray,
+    qf: FloatArray,
     limits: JointLimits,
-    v0: np.ndarray | None = None,
-    a0: np.ndarray | None = None,
+    v0: FloatArray | None = None,
+    a0: FloatArray | None = None,
     min_duration: float = 0.0,
 ) -> QuinticTrajectory:
     """Shortest feasible synchronized quintic from (q0, v0, a0) to (qf, 0, 0)."""

@@ -25,6 +25,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from uttg_collect.errors import UttgError
+from uttg_collect.trajectory.types import FloatArray
 
 
 class SplineError(UttgError, ValueError):
@@ -35,9 +36,9 @@ class SplineError(UttgError, ValueError):
 class SplineSolution:
     """Knot times relative to the plan start ``(N+1,)``, knot values ``S`` and accelerations ``m`` ``(N+1, J)``."""
 
-    times: np.ndarray
-    values: np.ndarray
-    accelerations: np.ndarray
+    times: FloatArray
+    values: FloatArray
+    accelerations: FloatArray
 
 
 def smoothing_lambda(mu: float, t_ref: float) -> float:
@@ -50,7 +51,7 @@ def smoothing_lambda(mu: float, t_ref: float) -> float:
 
 
 @lru_cache(maxsize=32)
-def _constant_weights(n1: int) -> np.ndarray:
+def _constant_weights(n1: int) -> FloatArray:
     """The p-independent part of ``SplineSolver``'s coefficient weights (read-only, shared)."""
     weights = np.zeros((6, 3, 2, n1))
     weights[2, 0] = 1.0 / 3.0  # (T_{k-1} + T_k) / 3 on the diagonal of M
@@ -102,7 +103,7 @@ class SplineSolver:
         self.intervals = self._features[0, 1:-1]
         self.inv_row = self._inv_pad[1:]
         # [feature, knot k or k+1, k] as a view: entry (f, s, k) is features[f, k + s].
-        self._shifted = np.ndarray((3, 2, n1), buffer=self._features, strides=(self._features.strides[0], 8, 8))
+        self._shifted: FloatArray = np.ndarray((3, 2, n1), buffer=self._features, strides=(self._features.strides[0], 8, 8))
         self._weights = _constant_weights(n1).copy()
         self._lam_p = np.zeros(n1 + 2)  # lambda p padded: [0, lambda p, 0]
         self._products = np.empty((6, 3, 2, n1))
@@ -151,14 +152,14 @@ class SplineSolver:
 
     def load(
         self,
-        data: np.ndarray,
-        weights_inv: np.ndarray,
+        data: FloatArray,
+        weights_inv: FloatArray,
         mu: float,
         t_ref: float,
-        v0: np.ndarray,
-        a0: np.ndarray,
-        v_end: np.ndarray | None = None,
-        a_end: np.ndarray | None = None,
+        v0: FloatArray,
+        a0: FloatArray,
+        v_end: FloatArray | None = None,
+        a_end: FloatArray | None = None,
     ) -> SplineSolver:
         """Set the plan: data ``(N+1, J)`` (row 0 = start position), ``p_k = 1/w_k`` ``(N+1,)`` (``p_0 = 0``
         for a hard start), ``mu``, ``T_ref``, start velocity/acceleration and end state (default rest)."""
@@ -196,7 +197,7 @@ class SplineSolver:
         weights[0, 2, 0] = lp_prev
         return self
 
-    def solve(self, intervals: np.ndarray | None, validate: bool = True) -> None:
+    def solve(self, intervals: FloatArray | None, validate: bool = True) -> None:
         """Refit for piece durations ``intervals`` ``(N,)``, all > 0 (``None``: ``self.intervals``, as
         updated in place; ``validate=False``: known to be positive)."""
         t, inv_pad, features, inv_row = self.intervals, self._inv_pad, self._features, self.inv_row
@@ -268,7 +269,7 @@ class SplineSolver:
         cw *= self._p
         np.subtract(self._q, cw, out=self.values_by_joint)
 
-    def times(self) -> np.ndarray:
+    def times(self) -> FloatArray:
         """Knot times ``(N+1,)`` of the last refit, relative to the plan start."""
         return np.concatenate([[0.0], np.cumsum(self.intervals)])
 
@@ -281,7 +282,7 @@ class SplineSolver:
         )
 
 
-def check_plan_shape(intervals: np.ndarray, data: np.ndarray) -> int:
+def check_plan_shape(intervals: FloatArray, data: FloatArray) -> int:
     """The number of pieces N, after checking there are at least 2 and ``data`` is ``(N+1, J)``."""
     n = intervals.shape[0]
     if n < 2:
@@ -292,15 +293,15 @@ def check_plan_shape(intervals: np.ndarray, data: np.ndarray) -> int:
 
 
 def solve_smoothing_spline(
-    intervals: np.ndarray,
-    data: np.ndarray,
-    weights_inv: np.ndarray,
+    intervals: FloatArray,
+    data: FloatArray,
+    weights_inv: FloatArray,
     mu: float,
     t_ref: float,
-    v0: np.ndarray,
-    a0: np.ndarray,
-    v_end: np.ndarray | None = None,
-    a_end: np.ndarray | None = None,
+    v0: FloatArray,
+    a0: FloatArray,
+    v_end: FloatArray | None = None,
+    a_end: FloatArray | None = None,
     constrain_acceleration: bool = True,
 ) -> SplineSolution:
     """Solve one plan.

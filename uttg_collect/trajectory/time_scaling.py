@@ -16,6 +16,7 @@ import numpy as np
 from uttg_collect.trajectory.cubic_trajectory import PiecePeaks
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.smoothing_spline import SplineError, SplineSolution, SplineSolver, check_plan_shape
+from uttg_collect.trajectory.types import FloatArray
 
 TOLERANCE = 1e-6
 MAX_LOCAL_STEP = 1.5
@@ -39,8 +40,8 @@ class ScaledPlan:
 
 
 def piece_ratios(
-    peaks: PiecePeaks, limits: JointLimits, use_jerk: bool = True, v0: np.ndarray | None = None, a0: np.ndarray | None = None
-) -> np.ndarray:
+    peaks: PiecePeaks, limits: JointLimits, use_jerk: bool = True, v0: FloatArray | None = None, a0: FloatArray | None = None
+) -> FloatArray:
     """``(N,)`` slow-down factor each piece needs (``<= 1`` means within limits).
 
     The first piece inherits ``v0``/``a0``, which no stretching can change: if they are already beyond a limit
@@ -55,7 +56,8 @@ def piece_ratios(
     ratio = np.maximum(peaks.velocity / v_bound, np.sqrt(peaks.acceleration / a_bound))
     if use_jerk:
         ratio = np.maximum(ratio, np.cbrt(peaks.jerk / limits.jerk))
-    return ratio.max(axis=1)
+    worst: FloatArray = ratio.max(axis=1)
+    return worst
 
 
 class _PieceRatios:
@@ -96,7 +98,7 @@ class _PieceRatios:
         self._tmp_head, self._tmp_2d = self._tmp[:-1], self._tmp.reshape(num_joints, n1)
         self._inside = np.zeros(size - 1, dtype=bool)
 
-    def load(self, limits: JointLimits, use_jerk: bool, v0: np.ndarray, a0: np.ndarray) -> _PieceRatios:
+    def load(self, limits: JointLimits, use_jerk: bool, v0: FloatArray, a0: FloatArray) -> _PieceRatios:
         """Set the limits and the inherited start state of the plan."""
         inv_bounds = self._inv_bounds
         if limits is not self._limits or use_jerk != self._use_jerk:
@@ -111,7 +113,7 @@ class _PieceRatios:
         inv_bounds[2] = inv_bounds[0]
         return self
 
-    def __call__(self) -> np.ndarray:
+    def __call__(self) -> FloatArray:
         """``(N,)`` slow-down factor each piece needs (``<= 1`` means within limits)."""
         solver = self._solver
         m0, m1, dm = self._m0, self._m1, self._dm
@@ -138,7 +140,8 @@ class _PieceRatios:
         if self._use_jerk:
             worst[1] *= solver.inv_row
             np.cbrt(worst[1], out=worst[1])
-        return worst.max(axis=0)[:-1]
+        per_piece: FloatArray = worst.max(axis=0)[:-1]
+        return per_piece
 
 
 _WORKSPACES = threading.local()  # per thread: (pieces, joints) -> (SplineSolver, _PieceRatios)
@@ -162,13 +165,13 @@ def _workspace(num_pieces: int, num_joints: int) -> tuple[SplineSolver, _PieceRa
 
 
 def solve_within_limits(
-    intervals: np.ndarray,
-    data: np.ndarray,
-    weights_inv: np.ndarray,
+    intervals: FloatArray,
+    data: FloatArray,
+    weights_inv: FloatArray,
     mu: float,
     t_ref: float,
-    v0: np.ndarray,
-    a0: np.ndarray,
+    v0: FloatArray,
+    a0: FloatArray,
     limits: JointLimits,
     use_jerk: bool = True,
 ) -> ScaledPlan:
