@@ -117,7 +117,7 @@ class MujocoTaskEnv(ABC):
         """Joint positions and velocities in the action layout."""
 
     @abstractmethod
-    def _reset_scene(self, seed: int, poses: Mapping[str, np.ndarray | None]) -> dict[str, Any]:
+    def _reset_scene(self, seed: int, poses: Mapping[str, np.ndarray | Sequence[float] | None]) -> dict[str, Any]:
         """Write robot and object initial state into ``self.data`` (after ``mj_resetData``); return the scene dict."""
 
     @abstractmethod
@@ -150,7 +150,9 @@ class MujocoTaskEnv(ABC):
         self._clipped_values = 0
         self._warning_baseline = [0] * len(UNSTABLE_WARNINGS)
 
-    def _reset(self, seed: int | None, poses: Mapping[str, np.ndarray | None], render: bool) -> Observation:
+    def _reset(
+        self, seed: int | None, poses: Mapping[str, np.ndarray | Sequence[float] | None], render: bool
+    ) -> Observation:
         self._was_reset = False  # stays so if the scene below is refused
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1)[0] & 0x7FFFFFFF)

@@ -5,8 +5,13 @@ from __future__ import annotations
 import logging
 from fractions import Fraction
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from av.container import OutputContainer
+    from av.video.stream import VideoStream
 
 logger = logging.getLogger(__name__)
 
@@ -20,8 +25,10 @@ class Mp4Writer:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.fps = Fraction(fps).limit_denominator(1000)
-        self._container = av.open(str(self.path), mode="w")
-        self._stream = self._container.add_stream(codec, rate=self.fps)
+        container = av.open(str(self.path), mode="w")
+        self._container: OutputContainer | None = container
+        # a video codec by contract (PyAV types an arbitrary codec name as video, audio or subtitle)
+        self._stream = cast("VideoStream", container.add_stream(codec, rate=self.fps))
         self._stream.pix_fmt = "yuv420p"
         self._stream.options = {"crf": str(crf)}
         self._size: tuple[int, int] | None = None
@@ -31,6 +38,8 @@ class Mp4Writer:
         """Append one ``(H, W, 3)`` uint8 RGB frame (H and W even; every frame the same size)."""
         import av
 
+        if self._container is None:
+            raise ValueError(f"{self.path} is closed")
         if frame.ndim != 3 or frame.shape[2] != 3:
             raise ValueError(f"expected an (H, W, 3) RGB frame, got shape {frame.shape}")
         height, width = frame.shape[:2]

@@ -81,7 +81,8 @@ def run_with_faults(method: str, seconds: float, seed: int, faults: bool = True,
     clock = WallClock()
     rig = Rig(RigConfig(robot=robot, generator=GeneratorSettings(method=method, watchdog_s=1.0), cameras=()), FastOperator(load_robot(robot)))
     rig.open_source(clock.now)
-    stop, pauses = threading.Event(), []
+    stop = threading.Event()
+    pauses: list[float] = []
     try:
         freezer = threading.Thread(target=freeze_randomly, args=(rig.planner_process().pid, seed, stop, pauses),
                                    daemon=True)

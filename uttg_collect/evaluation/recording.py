@@ -63,7 +63,7 @@ def load_joint_stream(path: str | Path, input_rate: float | None = None) -> list
     return episodes
 
 
-def select_episodes(episodes: list[Episode], wanted: list[int] | None) -> list[Episode]:
+def select_episodes[E](episodes: list[E], wanted: list[int] | None) -> list[E]:
     """Episodes whose position in the file (0-based) is in ``wanted`` (all when None)."""
     if wanted is None:
         return episodes

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -206,7 +207,7 @@ def benchmark(
     delay_s: float = 0.0,
     jitter_s: float = 0.0,
     progress: bool = False,
-    groups: list | None = None,
+    groups: Sequence[Sequence[int]] | None = None,
     inputs: dict[int, InputStream] | None = None,
     truths: dict[int, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> StreamBenchmark:

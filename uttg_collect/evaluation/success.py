@@ -273,6 +273,7 @@ class SuccessBenchmark:
             if method == REPLAY:
                 run_replay(self.env, rec, stop_on_success=writer is None, tap=tap)
             else:
+                assert self.factory is not None  # set by __post_init__
                 follower = self.factory(method, self.limits, rate_in, self.rate_out)
                 run_follower(self.env, rec, follower, rate_in, self.rate_out, stop_on_success=writer is None, tap=tap)
         finally:

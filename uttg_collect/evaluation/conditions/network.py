@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uttg_collect.trajectory.types import BoolArray
+
 #: z-score of the 99th percentile of a standard normal distribution
 Z99 = 2.3263478740408408
 
@@ -132,7 +134,7 @@ def deliver(
     if transport == "tcp":
         arrive = np.where(lost, arrive + retransmit_s, arrive)
         arrive = np.maximum.accumulate(arrive)  # in order: a late message holds back the ones behind it
-        kept = np.ones(len(send), dtype=bool)
+        kept: BoolArray = np.ones(len(send), dtype=bool)
         kept[:-1] = arrive[1:] > arrive[:-1]  # released together: a newest-wins reader sees only the last
         return Delivery(arrive, kept)
     if transport == "udp":

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, TypedDict
 
 from uttg_collect.errors import ConfigError
 from uttg_collect.evaluation.conditions.network import Jitter
@@ -51,9 +51,21 @@ class Condition:
 
 CLEAN = Condition("clean", "joint")
 
+
+class Network(TypedDict):
+    """The network fields of a :class:`Condition`, shared by presets that use the same link."""
+
+    stamps: Literal["sender", "arrival"]
+    delay_s: float
+    jitter: Jitter
+    loss: float
+    loss_burst: float
+    transport: Literal["tcp", "udp"]
+
+
 #: network model of the Wi-Fi conditions (WebSocket over Wi-Fi, docs/benchmarks.md)
-WIFI = dict(stamps="arrival", delay_s=0.0, jitter=Jitter("lognormal", median_s=0.007, p99_s=0.060),
-            loss=0.01, loss_burst=4.0, transport="tcp")
+WIFI = Network(stamps="arrival", delay_s=0.0, jitter=Jitter("lognormal", median_s=0.007, p99_s=0.060),
+               loss=0.01, loss_burst=4.0, transport="tcp")
 
 PRESETS: dict[str, Condition] = {
     "clean": CLEAN,
