@@ -42,6 +42,13 @@ from uttg_collect.lerobot_plugin.sim_stepping import LoopRateMonitor, step_inter
 logger = logging.getLogger(__name__)
 
 
+def _image_size(key: str, camera: UttgMujocoCameraConfig) -> tuple[int, int]:
+    """``(height, width)`` of a camera's images (the config allows None, which LeRobot cannot size)."""
+    if camera.height is None or camera.width is None:
+        raise PluginConfigError(f"camera {key!r}: give its width and height (got {camera.width} x {camera.height})")
+    return int(camera.height), int(camera.width)
+
+
 class UttgSimRobot(Robot):
     """Base of ``UttgSimAloha`` / ``UttgSimFranka``; subclasses name the kinematic model and the env."""
 
@@ -62,7 +69,7 @@ class UttgSimRobot(Robot):
                 "'type: uttg_mujoco' (e.g. --robot.cameras='{top: {type: uttg_mujoco, width: 128, height: 96}}')"
             )
         #: camera key -> config (lerobot-record sizes its image writers with len(robot.cameras))
-        self.cameras: dict[str, UttgMujocoCameraConfig] = dict(config.cameras)  # type: ignore[arg-type]
+        self.cameras: dict[str, UttgMujocoCameraConfig] = dict(config.cameras)
         self._registry = registry
         self._lock = threading.Lock()
         self._env: Any = None
@@ -113,7 +120,7 @@ class UttgSimRobot(Robot):
     def observation_features(self) -> dict[str, type | tuple[int, int, int]]:
         features: dict[str, type | tuple[int, int, int]] = dict(self.action_features)
         for key, camera in self.cameras.items():
-            features[key] = (int(camera.height), int(camera.width), 3)
+            features[key] = (*_image_size(key, camera), 3)
         return features
 
     @property
@@ -165,7 +172,8 @@ class UttgSimRobot(Robot):
         groups: dict[RenderConfig, list[str]] = {}
         wanted: dict[str, tuple[RenderConfig, str]] = {}
         for key, camera in self.cameras.items():
-            render = RenderConfig(width=int(camera.width), height=int(camera.height),
+            height, width = _image_size(key, camera)
+            render = RenderConfig(width=width, height=height,
                                   geom_groups=tuple(camera.geom_groups) if camera.geom_groups else None)
             name = camera.camera_name or key
             wanted[key] = (render, name)

@@ -10,20 +10,26 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:  # MuJoCo is imported by connect(), not by this module
+    from uttg_collect.envs.sim_env import EpisodeStatus, MujocoTaskEnv
 
-def step_interpolated(env: object, goal: np.ndarray, t_end: float, substeps: int) -> object:
+
+def step_interpolated(
+    env: MujocoTaskEnv, goal: np.ndarray, t_end: float, substeps: int
+) -> EpisodeStatus | None:
     """Move ``env``'s command from its current one to ``goal`` in ``substeps`` equal sub-ticks ending at ``t_end``.
 
     ``env`` is a ``MujocoTaskEnv``; ``goal`` is validated (finite, right length) and clipped by it. Returns
-    the env's status after the last sub-tick.
+    the env's status after the last sub-tick (None for no sub-tick).
     """
     start = np.asarray(env.command, dtype=float)
     goal = env.validate_action(goal)
     t0 = float(env.time)
-    status = None
+    status: EpisodeStatus | None = None
     for j in range(1, substeps + 1):
         fraction = j / substeps
         env.set_command(start + (goal - start) * fraction)
@@ -45,13 +51,14 @@ class LoopRateMonitor:
 
     def __init__(self, fps: float, window: int = 60) -> None:
         self.fps = float(fps)
+        self._window = window
         self._stamps: deque[float] = deque(maxlen=window)
         self.warned = False
 
     def tick(self, now: float | None = None) -> str | None:
         """Record one ``send_action``; returns the warning text the first time the mismatch is seen."""
         self._stamps.append(time.perf_counter() if now is None else now)
-        if self.warned or len(self._stamps) < self._stamps.maxlen:
+        if self.warned or len(self._stamps) < self._window:
             return None
         rate = (len(self._stamps) - 1) / max(self._stamps[-1] - self._stamps[0], 1e-9)
         if rate > 1.25 * self.fps:
