@@ -85,8 +85,13 @@ def run_unreachable(ik: PoseIK, robot: RobotConfig, n: int = 1000) -> dict[str, 
         violations += int(np.any(res.q < lim.lower - 1e-9) or np.any(res.q > lim.upper + 1e-9))
         residual.append(res.pos_err_mm)
         q_prev = res.q
-    return {"n": n, "nan": nan, "velocity_or_limit_violations": violations,
-            "residual_mm_min": float(np.min(residual)), "ms_p99": float(np.percentile(ms, 99))}
+    return {
+        "n": n,
+        "nan": nan,
+        "velocity_or_limit_violations": violations,
+        "residual_mm_min": float(np.min(residual)),
+        "ms_p99": float(np.percentile(ms, 99)),
+    }
 
 
 def summarize(stream: dict[str, list[float]]) -> dict[str, float]:
@@ -113,8 +118,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="also write the results here")
     args = parser.parse_args(argv)
 
-    results: dict[str, object] = {"machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
-                                  "python": platform.python_version(), "date": time.strftime("%Y-%m-%d")}
+    results: dict[str, object] = {
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "python": platform.python_version(),
+        "date": time.strftime("%Y-%m-%d"),
+    }
     for name in args.robot:
         robot = load_robot(name)
         ik = PoseIK(robot, dt=1.0 / RATE)
@@ -130,8 +138,10 @@ def main(argv: list[str] | None = None) -> int:
         results[name] = entry
         print(f"== {name} ({robot.action_dim}-D action, {len(robot.end_effectors)} end effector(s))")
         for key, value in entry.items():
-            print(f"  {key:12s} " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                                               for k, v in value.items()))  # type: ignore[union-attr]
+            print(
+                f"  {key:12s} "
+                + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in value.items())
+            )  # type: ignore[union-attr]
     if args.json is not None:
         args.json.write_text(json.dumps(results, indent=2))
     return 0

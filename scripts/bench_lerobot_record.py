@@ -59,10 +59,19 @@ CALLS = ("get_observation", "get_action", "send_action", "add_frame", "precise_s
 
 
 def recipe(root: Path, seconds: float, fps: int) -> list[str]:
-    return ["--robot.type=uttg_sim_aloha", "--teleop.type=uttg", "--teleop.source.type=scripted",
-            "--dataset.repo_id=local/demo", f"--dataset.root={root}", "--dataset.num_episodes=1",
-            f"--dataset.episode_time_s={seconds:g}", "--dataset.single_task=transfer the cube",
-            "--dataset.push_to_hub=false", f"--dataset.fps={fps}", f"--robot.fps={fps}"]
+    return [
+        "--robot.type=uttg_sim_aloha",
+        "--teleop.type=uttg",
+        "--teleop.source.type=scripted",
+        "--dataset.repo_id=local/demo",
+        f"--dataset.root={root}",
+        "--dataset.num_episodes=1",
+        f"--dataset.episode_time_s={seconds:g}",
+        "--dataset.single_task=transfer the cube",
+        "--dataset.push_to_hub=false",
+        f"--dataset.fps={fps}",
+        f"--robot.fps={fps}",
+    ]
 
 
 def frames(root: Path) -> int:
@@ -83,8 +92,10 @@ def breakdown(times: dict[str, list[float]], fps: int) -> str:
     rest = loop - busy - np.sum(times.get("precise_sleep", [0.0])) * 1e3 / n
     cpu = ", ".join(f"{name} {np.sum(times.get(name + '.cpu', [0.0])) * 1e3 / n:.1f}" for name in CALLS[:4])
     process = np.sum(times.get("record_loop.process_cpu", [0.0])) * 1e3 / n
-    return (f"  wall ms/iteration (budget {1e3 / fps:.1f}): " + ", ".join(parts) + f"; rest of the loop {rest:.1f}\n"
-            f"  CPU ms/iteration, loop thread: {cpu}; whole process (render worker, image writers): {process:.1f}")
+    return (
+        f"  wall ms/iteration (budget {1e3 / fps:.1f}): " + ", ".join(parts) + f"; rest of the loop {rest:.1f}\n"
+        f"  CPU ms/iteration, loop thread: {cpu}; whole process (render worker, image writers): {process:.1f}"
+    )
 
 
 def run_once(args: argparse.Namespace, extra: list[str]) -> None:
@@ -103,8 +114,11 @@ def run_once(args: argparse.Namespace, extra: list[str]) -> None:
             sys.stderr.write(result.stderr[-3000:])
             raise SystemExit(f"lerobot-record failed with code {result.returncode}")
         n = frames(root)
-        print(f"{n} frames of {args.fps * args.seconds:g} ({n / (args.fps * args.seconds):.1%}), "
-              f"load {load:.2f} -> {os.getloadavg()[0]:.2f}", flush=True)
+        print(
+            f"{n} frames of {args.fps * args.seconds:g} ({n / (args.fps * args.seconds):.1%}), "
+            f"load {load:.2f} -> {os.getloadavg()[0]:.2f}",
+            flush=True,
+        )
         if not args.stock:
             print(breakdown(json.loads(timings.read_text()), args.fps), flush=True)
 

@@ -30,11 +30,18 @@ def measure(method: str, seconds: float, seed: int, faults: bool) -> dict:
     limits = rig.limits.subset(arm)
     v = np.abs(np.diff(q[:, arm], axis=0)) / dt / limits.velocity
     a = np.abs(np.diff(q[:, arm], n=2, axis=0)) / dt**2 / limits.acceleration
-    return {"method": method, "stalls": len(pauses), "frozen_s": sum(pauses), "ticks": len(q),
-            **{k: result.counters.get(k, 0) for k in ("command_underruns", "underrun_plan_ticks", "guard_acted")},
-            "violations": metrics.limit_violations(q[:, arm], dt, limits), "nonfinite": metrics.nonfinite(q),
-            "v_max_ratio": float(v.max()), "a_max_ratio": float(a.max()),
-            "gripper_range": (float(q[:, grippers].min()), float(q[:, grippers].max()))}
+    return {
+        "method": method,
+        "stalls": len(pauses),
+        "frozen_s": sum(pauses),
+        "ticks": len(q),
+        **{k: result.counters.get(k, 0) for k in ("command_underruns", "underrun_plan_ticks", "guard_acted")},
+        "violations": metrics.limit_violations(q[:, arm], dt, limits),
+        "nonfinite": metrics.nonfinite(q),
+        "v_max_ratio": float(v.max()),
+        "a_max_ratio": float(a.max()),
+        "gripper_range": (float(q[:, grippers].min()), float(q[:, grippers].max())),
+    }
 
 
 def main() -> None:
@@ -45,13 +52,17 @@ def main() -> None:
     parser.add_argument("--no-faults", action="store_true", help="the same episode without freezing (control)")
     args = parser.parse_args()
     print(f"{platform.node()} {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}, {time.strftime('%Y-%m-%d')}")
-    print(f"{'method':14s} {'stalls':>6s} {'frozen':>7s} {'ticks':>6s} {'underrun':>8s} {'from plan':>9s} "
-          f"{'guard':>5s} {'viol':>5s} {'v/vmax':>7s} {'a/amax':>7s} gripper")
+    print(
+        f"{'method':14s} {'stalls':>6s} {'frozen':>7s} {'ticks':>6s} {'underrun':>8s} {'from plan':>9s} "
+        f"{'guard':>5s} {'viol':>5s} {'v/vmax':>7s} {'a/amax':>7s} gripper"
+    )
     for i, method in enumerate(args.methods):
         r = measure(method, args.seconds, args.seed + i, faults=not args.no_faults)
-        print(f"{r['method']:14s} {r['stalls']:6d} {r['frozen_s']:6.1f}s {r['ticks']:6d} {r['command_underruns']:8d} "
-              f"{r['underrun_plan_ticks']:9d} {r['guard_acted']:5d} {r['violations']:5d} {r['v_max_ratio']:7.3f} "
-              f"{r['a_max_ratio']:7.3f} [{r['gripper_range'][0]:.3f}, {r['gripper_range'][1]:.3f}]")
+        print(
+            f"{r['method']:14s} {r['stalls']:6d} {r['frozen_s']:6.1f}s {r['ticks']:6d} {r['command_underruns']:8d} "
+            f"{r['underrun_plan_ticks']:9d} {r['guard_acted']:5d} {r['violations']:5d} {r['v_max_ratio']:7.3f} "
+            f"{r['a_max_ratio']:7.3f} [{r['gripper_range'][0]:.3f}, {r['gripper_range'][1]:.3f}]"
+        )
 
 
 if __name__ == "__main__":

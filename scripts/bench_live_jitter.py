@@ -62,9 +62,12 @@ def main() -> int:
         late, send_times, measured = plugin_ticks(args.rate, args.seconds, args.method)
         return report(args, late, send_times, measured, load_before, bare)
     cameras = ("top",) if args.camera else ()
-    rig = Rig(RigConfig(robot="aloha", generator=GeneratorSettings(method=args.method, rate_out=args.rate), fps=50,
-                        cameras=cameras),
-              ScriptedSource(25.0))
+    rig = Rig(
+        RigConfig(
+            robot="aloha", generator=GeneratorSettings(method=args.method, rate_out=args.rate), fps=50, cameras=cameras
+        ),
+        ScriptedSource(25.0),
+    )
     clock = WallClock()
     rig.open_source(clock.now)
     sink = None
@@ -72,8 +75,17 @@ def main() -> int:
         from uttg_collect.dataset.writer import DatasetSpec
         from uttg_collect.pipeline.recorder_process import RecorderProcess
 
-        spec = DatasetSpec("local/jitter", Path(tempfile.mkdtemp()) / "ds", 50, "aloha",
-                           tuple(rig.robot.action_names), cameras, 480, 640, "jitter")
+        spec = DatasetSpec(
+            "local/jitter",
+            Path(tempfile.mkdtemp()) / "ds",
+            50,
+            "aloha",
+            tuple(rig.robot.action_names),
+            cameras,
+            480,
+            640,
+            "jitter",
+        )
         sink = RecorderProcess(rig.env_name, cameras, rig.render_config, spec, nq=rig.env.model.nq)
     rig.planner_process()
     late, send_times, measured, episode = [], [], 0.0, 0
@@ -114,8 +126,13 @@ def plugin_ticks(rate: float, seconds: float, method: str) -> tuple[list, list, 
     robot.connect()
     rest = {f"{name}.pos": float(v) for name, v in zip(robot.action_keys, robot.home_action, strict=True)}
     leader = PluginTestLeaderConfig(rest=rest, velocity=0.0, amplitude=0.2, calibration_dir=calibration)
-    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=leader),
-                             generator=GeneratorSettings(method=method, rate_out=rate), calibration_dir=calibration))
+    teleop = Uttg(
+        UttgConfig(
+            source=InnerLeaderSourceConfig(teleop=leader),
+            generator=GeneratorSettings(method=method, rate_out=rate),
+            calibration_dir=calibration,
+        )
+    )
     teleop.connect()
     ticks: list[tuple[float, float]] = []
     pipeline = teleop._session.clock.pipeline
@@ -129,12 +146,13 @@ def plugin_ticks(rate: float, seconds: float, method: str) -> tuple[list, list, 
     try:
         teleop_action, robot_action, robot_observation = make_default_processors()
         with contextlib.redirect_stdout(io.StringIO()):  # its per-iteration loop-time lines
-            teleop_loop(teleop, robot, robot.config.fps, teleop_action, robot_action, robot_observation,
-                        duration=seconds + 1.0)
+            teleop_loop(
+                teleop, robot, robot.config.fps, teleop_action, robot_action, robot_observation, duration=seconds + 1.0
+            )
     finally:
         teleop.disconnect()
         robot.disconnect()
-    t, lateness = np.array(ticks[len(ticks) // (int(seconds) + 1):]).T  # the first second: connecting
+    t, lateness = np.array(ticks[len(ticks) // (int(seconds) + 1) :]).T  # the first second: connecting
     return [lateness], [t + lateness], float(t[-1] - t[0])
 
 
@@ -142,22 +160,37 @@ def report(args, late: list, send_times: list, measured: float, load_before, bar
     lateness_ms = 1e3 * np.concatenate(late)
     period_err_ms = 1e3 * np.abs(np.concatenate([np.diff(s) for s in send_times]) - 1.0 / args.rate)
     report = {
-        "rate_hz": args.rate, "seconds": measured, "ticks": int(lateness_ms.size), "camera": bool(args.camera),
+        "rate_hz": args.rate,
+        "seconds": measured,
+        "ticks": int(lateness_ms.size),
+        "camera": bool(args.camera),
         "loop": "lerobot-teleoperate + uttg teleoperator" if args.plugin else "uttg-record",
-        "method": args.method, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "cpus": os.cpu_count(),
-        "load_avg_before": load_before, "load_avg_after": os.getloadavg(),
-        "lateness_ms": {"p50": float(np.percentile(lateness_ms, 50)), "p99": float(np.percentile(lateness_ms, 99)),
-                        "p999": float(np.percentile(lateness_ms, 99.9)), "max": float(lateness_ms.max())},
-        "period_jitter_ms": {"p50": float(np.percentile(period_err_ms, 50)),
-                             "p99": float(np.percentile(period_err_ms, 99)), "max": float(period_err_ms.max())},
+        "method": args.method,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "cpus": os.cpu_count(),
+        "load_avg_before": load_before,
+        "load_avg_after": os.getloadavg(),
+        "lateness_ms": {
+            "p50": float(np.percentile(lateness_ms, 50)),
+            "p99": float(np.percentile(lateness_ms, 99)),
+            "p999": float(np.percentile(lateness_ms, 99.9)),
+            "max": float(lateness_ms.max()),
+        },
+        "period_jitter_ms": {
+            "p50": float(np.percentile(period_err_ms, 50)),
+            "p99": float(np.percentile(period_err_ms, 99)),
+            "max": float(period_err_ms.max()),
+        },
         "ticks_over_1ms": int((lateness_ms > 1.0).sum()),
         "bare_loop_lateness_ms": bare,
     }
     lat, per = report["lateness_ms"], report["period_jitter_ms"]
-    print(f"{report['loop']}: {report['ticks']} ticks at {args.rate:g} Hz{' + camera' if args.camera else ''}: lateness p50 "
-          f"{lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.2f} ms; period jitter p99 "
-          f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late (bare sleep loop on this machine: "
-          f"p99 {bare['p99']:.3f} ms, max {bare['max']:.2f} ms; load {load_before[0]:.2f})")
+    print(
+        f"{report['loop']}: {report['ticks']} ticks at {args.rate:g} Hz{' + camera' if args.camera else ''}: lateness p50 "
+        f"{lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.2f} ms; period jitter p99 "
+        f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late (bare sleep loop on this machine: "
+        f"p99 {bare['p99']:.3f} ms, max {bare['max']:.2f} ms; load {load_before[0]:.2f})"
+    )
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
     return 0

@@ -79,29 +79,39 @@ def case_table(case: str, res: dict) -> list[str]:
         rows.append(
             f"| {case} | {name} | {r['mav']:.3f} | {r['mav'] / base['mav']:.2f} | {r['jerk_rms']:.0f} | "
             f"{latency(r['latency_ms'])} | {1000 * r['tracking_error']:.2f} | {1000 * r['tracking_error_feasible']:.2f} | "
-            f"{1000 * r['tracking_error_lag0_feasible']:.2f} | {r['limit_violations']} |")
+            f"{1000 * r['tracking_error_lag0_feasible']:.2f} | {r['limit_violations']} |"
+        )
     return rows
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--input", required=True, type=Path, help="joint recording .npz (timestamp, action, episode_index)")
+    parser.add_argument(
+        "--input", required=True, type=Path, help="joint recording .npz (timestamp, action, episode_index)"
+    )
     parser.add_argument("--cases", default=CASES)
     parser.add_argument("--methods", default=",".join(METHODS))
     parser.add_argument("--rate-out", type=float, default=200.0)
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--frontier-delays", default="0,0.25,0.5,0.75,1,1.5,2,2.5",
-                        help="design delays of the LTI fits, in input periods")
+    parser.add_argument(
+        "--frontier-delays",
+        default="0,0.25,0.5,0.75,1,1.5,2,2.5",
+        help="design delays of the LTI fits, in input periods",
+    )
     parser.add_argument("--frontier-betas", default="1e5,1e6,1e7,1e8")
     parser.add_argument("--no-frontier", action="store_true")
     parser.add_argument("--png-dir", type=Path, default=None, help="write pareto_<case>.png here")
     parser.add_argument("--readme", type=Path, default=None, help="replace the table between the bench:pareto markers")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--date", default=None, help="date printed with the table (default today)")
-    parser.add_argument("--reuse", type=Path, default=None,
-                        help="a --json of an earlier run: take the methods' results of its cases from it, "
-                             "recompute only the curves, table and PNGs")
+    parser.add_argument(
+        "--reuse",
+        type=Path,
+        default=None,
+        help="a --json of an earlier run: take the methods' results of its cases from it, "
+        "recompute only the curves, table and PNGs",
+    )
     args = parser.parse_args()
 
     import datetime
@@ -125,47 +135,72 @@ def main() -> int:
             res = reused[case]["results"]
         else:
             prep = prepare(robot, loaded, False, cond, rate)
-            res = benchmark(prep.episodes, methods, rate, args.rate_out, limits, joints,
-                            cond.delay_s if cond.is_clean else 0.0, progress=True, groups=robot.actuator_groups,
-                            inputs=prep.inputs, truths=prep.truths).results
+            res = benchmark(
+                prep.episodes,
+                methods,
+                rate,
+                args.rate_out,
+                limits,
+                joints,
+                cond.delay_s if cond.is_clean else 0.0,
+                progress=True,
+                groups=robot.actuator_groups,
+                inputs=prep.inputs,
+                truths=prep.truths,
+            ).results
             for r in res.values():
                 r.update(prep.summary)
         curves: dict[str, list] = {}
         for cutoff in sorted({m.split(":")[1] for m in res if m.startswith("oneeuro")}):
             sweep = [m for m in res if m.startswith("oneeuro") and m.split(":")[1] == cutoff]
             curves[f"oneeuro {cutoff.replace('=', ' ')}, beta sweep"] = [
-                (res[m]["latency_ms"], res[m]["mav"]) for m in sweep]
+                (res[m]["latency_ms"], res[m]["mav"]) for m in sweep
+            ]
         ratio = args.rate_out / rate
         regular = cond.space == "joint" and cond.stamps == "sender" and cond.noise_mrad == 0 and cond.loss == 0
         if not args.no_frontier and regular and abs(ratio - round(ratio)) < 1e-9:
             if rate not in frontiers:
                 # linear and, at an integer ratio, LeRobot's interpolator (linear one tick earlier) are LTI too
-                lti = [(res[m]["latency_ms"] - 1000.0 * cond.delay_s, res[m]["mav"])
-                       for m in ("linear", "lerobot-linear") if m in res]
+                lti = [
+                    (res[m]["latency_ms"] - 1000.0 * cond.delay_s, res[m]["mav"])
+                    for m in ("linear", "lerobot-linear")
+                    if m in res
+                ]
                 frontiers[rate] = lti_frontier(loaded, joints, rate, args.rate_out, limits, delays, betas, lti)
             shift = 1000.0 * cond.delay_s
             label = "causal-LTI frontier" + (f" (+{shift:g} ms delay)" if shift else "")
             curves[label] = [(lat + shift, mav) for lat, mav in frontiers[rate]]
-        out[case] = {"condition": name, "rate_in": rate, "delay_ms": 1000.0 * cond.delay_s, "results": res,
-                     "curves": curves}
+        out[case] = {
+            "condition": name,
+            "rate_in": rate,
+            "delay_ms": 1000.0 * cond.delay_s,
+            "results": res,
+            "curves": curves,
+        }
         rows += case_table(case, res)
         if args.png_dir:
             args.png_dir.mkdir(parents=True, exist_ok=True)
             slug = case.replace("@", "_").replace("+", "_").replace(".", "p")
             points = {m: (r["latency_ms"], r["mav"]) for m, r in res.items()}
-            plot_pareto(args.png_dir / f"pareto_{slug}.png",
-                        f"{case}: {len(loaded)} dev episodes, {args.rate_out:g} Hz out", points, curves)
+            plot_pareto(
+                args.png_dir / f"pareto_{slug}.png",
+                f"{case}: {len(loaded)} dev episodes, {args.rate_out:g} Hz out",
+                points,
+                curves,
+            )
         print(f"{case} done", file=sys.stderr, flush=True)
     date = args.date or datetime.date.today().isoformat()
-    text = "\n".join([
-        f"Measured {date} on {machine()} (`scripts/bench_pareto.py`, {len(loaded)} dev episodes, output "
-        f"{args.rate_out:g} Hz, 12 arm joints, seed {args.seed}).",
-        "",
-        "| case | method | MAV [rad/s²] | MAV × linear | jerk RMS [rad/s³] | latency [ms] | error [mrad] | "
-        "error feasible [mrad] | lag-0 error feasible [mrad] | limit violations |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-        *rows,
-    ])
+    text = "\n".join(
+        [
+            f"Measured {date} on {machine()} (`scripts/bench_pareto.py`, {len(loaded)} dev episodes, output "
+            f"{args.rate_out:g} Hz, 12 arm joints, seed {args.seed}).",
+            "",
+            "| case | method | MAV [rad/s²] | MAV × linear | jerk RMS [rad/s³] | latency [ms] | error [mrad] | "
+            "error feasible [mrad] | lag-0 error feasible [mrad] | limit violations |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+            *rows,
+        ]
+    )
     print(text)
     if args.json:
         args.json.write_text(json.dumps(out, indent=1))
@@ -174,8 +209,9 @@ def main() -> int:
         if START not in readme or END not in readme:
             print(f"{args.readme} has no {START} ... {END} markers", file=sys.stderr)
             return 2
-        readme = re.sub(re.escape(START) + ".*?" + re.escape(END), lambda _: START + "\n" + text + "\n" + END,
-                        readme, flags=re.S)
+        readme = re.sub(
+            re.escape(START) + ".*?" + re.escape(END), lambda _: START + "\n" + text + "\n" + END, readme, flags=re.S
+        )
         args.readme.write_text(readme)
     return 0
 

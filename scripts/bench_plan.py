@@ -33,7 +33,9 @@ from uttg_collect.trajectory.plan_builder import PlanRequest, build_plan  # noqa
 DEFAULT_INPUT = ROOT.parent / "shared" / "data" / "aloha_transfer_cube_human_dev.npz"
 
 
-def make_requests(path: Path, limits: JointLimits, knots: int, plans: int, rate_in: float, seed: int = 0) -> list[PlanRequest]:
+def make_requests(
+    path: Path, limits: JointLimits, knots: int, plans: int, rate_in: float, seed: int = 0
+) -> list[PlanRequest]:
     """Re-plans of the precise mode on recorded operator motion: start state + ``knots`` buffered targets."""
     episodes = load_joint_stream(path)
     rng = np.random.default_rng(seed)
@@ -114,22 +116,31 @@ def main() -> None:
                 traj_new = plan.trajectory
                 diff_s = max(diff_s, relative_difference(traj_new.values, out.values))
                 diff_m = max(diff_m, relative_difference(traj_new.accelerations, out.accelerations))
-                diff_t = max(diff_t, relative_difference(traj_new.times, out.times),
-                             relative_difference(plan.knot_times, out.knot_times))
+                diff_t = max(
+                    diff_t,
+                    relative_difference(traj_new.times, out.times),
+                    relative_difference(plan.knot_times, out.knot_times),
+                )
                 flags_differ += (plan.feasible != out.feasible) + (plan.in_range != out.in_range)
     load_after = os.getloadavg()
 
-    print(f"{args.plans} plans, {args.knots} knots x {num_joints} joints, mu {args.mu}, time scaling included; "
-          f"CPU ms (fastest of {args.repeats}); load average {load_before[0]:.2f} -> {load_after[0]:.2f} "
-          f"on {os.cpu_count()} CPUs")
+    print(
+        f"{args.plans} plans, {args.knots} knots x {num_joints} joints, mu {args.mu}, time scaling included; "
+        f"CPU ms (fastest of {args.repeats}); load average {load_before[0]:.2f} -> {load_after[0]:.2f} "
+        f"on {os.cpu_count()} CPUs"
+    )
     for name in methods:
         print(f"  {name:30s} {percentiles(cpu[name])}; wall p99 {np.percentile(wall[name], 99):.3f}")
     new, ref = cpu["uttg build_plan"], cpu["reference planner"]
-    print(f"  speed-up reference/uttg: p50 {np.median(ref) / np.median(new):.2f}x, "
-          f"p99 {np.percentile(ref, 99) / np.percentile(new, 99):.2f}x; "
-          f"uttg/ruckig p99 {np.percentile(new, 99) / np.percentile(cpu['ruckig calculate (one target)'], 99):.1f}")
-    print(f"  uttg vs reference: max relative difference values {diff_s:.1e}, accelerations {diff_m:.1e}, "
-          f"times {diff_t:.1e}; feasible/in_range flags differing: {flags_differ}")
+    print(
+        f"  speed-up reference/uttg: p50 {np.median(ref) / np.median(new):.2f}x, "
+        f"p99 {np.percentile(ref, 99) / np.percentile(new, 99):.2f}x; "
+        f"uttg/ruckig p99 {np.percentile(new, 99) / np.percentile(cpu['ruckig calculate (one target)'], 99):.1f}"
+    )
+    print(
+        f"  uttg vs reference: max relative difference values {diff_s:.1e}, accelerations {diff_m:.1e}, "
+        f"times {diff_t:.1e}; feasible/in_range flags differing: {flags_differ}"
+    )
 
 
 if __name__ == "__main__":

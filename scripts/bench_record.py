@@ -35,22 +35,39 @@ from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
 def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
     from tqdm import tqdm
 
-    rig = Rig(RigConfig(robot=robot, generator=GeneratorSettings(method=method, rate_out=output_rate), cameras=()),
-              ScriptedSource(25.0))
+    rig = Rig(
+        RigConfig(robot=robot, generator=GeneratorSettings(method=method, rate_out=output_rate), cameras=()),
+        ScriptedSource(25.0),
+    )
     rig.open_source(lambda: 0.0)
     results = []
     started = time.perf_counter()
     try:
         for seed in tqdm(range(seeds), desc=f"{robot} success", unit="ep"):
             r = run_episode(rig, EpisodeSpec(seed, seed, 25.0))
-            results.append({"seed": seed, "success": r.success, "max_reward": r.max_reward, "reason": r.reason,
-                             "rejected_plans": r.follower_stats.get("rejected_plans"), "wall_s": r.wall_s})
+            results.append(
+                {
+                    "seed": seed,
+                    "success": r.success,
+                    "max_reward": r.max_reward,
+                    "reason": r.reason,
+                    "rejected_plans": r.follower_stats.get("rejected_plans"),
+                    "wall_s": r.wall_s,
+                }
+            )
     finally:
         rig.close()
     ok = sum(r["success"] for r in results)
-    return {"robot": robot, "env": rig.env_name, "method": method, "seeds": seeds, "successes": ok,
-            "success_rate": ok / seeds, "wall_s": time.perf_counter() - started,
-            "failures": [r for r in results if not r["success"]]}
+    return {
+        "robot": robot,
+        "env": rig.env_name,
+        "method": method,
+        "seeds": seeds,
+        "successes": ok,
+        "success_rate": ok / seeds,
+        "wall_s": time.perf_counter() - started,
+        "failures": [r for r in results if not r["success"]],
+    }
 
 
 def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, output_rate: float) -> dict:
@@ -58,13 +75,36 @@ def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, out
     from uttg_collect.pipeline.session import RecordingSession, SessionSettings
 
     tmp = Path(tempfile.mkdtemp(prefix="uttg_bench_"))
-    rig = Rig(RigConfig(robot="aloha", generator=GeneratorSettings(method=method, rate_out=output_rate), fps=50, cameras=("top",),
-                        width=640, height=480), ScriptedSource(25.0))
+    rig = Rig(
+        RigConfig(
+            robot="aloha",
+            generator=GeneratorSettings(method=method, rate_out=output_rate),
+            fps=50,
+            cameras=("top",),
+            width=640,
+            height=480,
+        ),
+        ScriptedSource(25.0),
+    )
     try:
-        recorder = DatasetRecorder(DatasetSpec("local/bench", tmp / "ds", 50, "aloha", tuple(rig.robot.action_names),
-                                               ("top",), 480, 640, "bench", vcodec=vcodec, vpreset=vpreset))
-        session = RecordingSession(rig, SessionSettings(num_episodes=episodes, episode_time_s=14.0, progress=False),
-                                   recorder)
+        recorder = DatasetRecorder(
+            DatasetSpec(
+                "local/bench",
+                tmp / "ds",
+                50,
+                "aloha",
+                tuple(rig.robot.action_names),
+                ("top",),
+                480,
+                640,
+                "bench",
+                vcodec=vcodec,
+                vpreset=vpreset,
+            )
+        )
+        session = RecordingSession(
+            rig, SessionSettings(num_episodes=episodes, episode_time_s=14.0, progress=False), recorder
+        )
         started, cpu_started = time.perf_counter(), time.process_time()
         summary = session.run()
         wall, cpu = time.perf_counter() - started, time.process_time() - cpu_started
@@ -75,12 +115,23 @@ def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, out
     finally:
         rig.close()
         shutil.rmtree(tmp, ignore_errors=True)
-    return {"episodes": episodes, "camera": "top 640x480", "fps": 50, "vcodec": vcodec, "vpreset": vpreset,
-            "method": method,
-            "sim_s": sim, "wall_s": wall, "cpu_s": cpu, "cpu_s_per_sim_s": cpu / sim, "frames": frames,
-            "realtime_factor": sim / wall,
-            "loop_realtime_factor": [r.realtime_factor for r in summary.results], "dataset_mb": size_mb,
-            "successes": summary.successes}
+    return {
+        "episodes": episodes,
+        "camera": "top 640x480",
+        "fps": 50,
+        "vcodec": vcodec,
+        "vpreset": vpreset,
+        "method": method,
+        "sim_s": sim,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "cpu_s_per_sim_s": cpu / sim,
+        "frames": frames,
+        "realtime_factor": sim / wall,
+        "loop_realtime_factor": [r.realtime_factor for r in summary.results],
+        "dataset_mb": size_mb,
+        "successes": summary.successes,
+    }
 
 
 def main() -> int:
@@ -97,20 +148,27 @@ def main() -> int:
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
-    report: dict = {"machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
-                                "load_avg": os.getloadavg()}, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
+    report: dict = {
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "load_avg": os.getloadavg()},
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
     if not args.skip_success:
         report["success"] = [success(r, args.seeds, args.method, args.output_rate) for r in args.robots.split(",")]
         for s in report["success"]:
-            print(f"{s['robot']:7s} {s['env']:22s} {s['method']}: {s['successes']}/{s['seeds']} "
-                  f"({100 * s['success_rate']:.0f} %) in {s['wall_s']:.0f} s")
+            print(
+                f"{s['robot']:7s} {s['env']:22s} {s['method']}: {s['successes']}/{s['seeds']} "
+                f"({100 * s['success_rate']:.0f} %) in {s['wall_s']:.0f} s"
+            )
     if not args.skip_throughput:
         preset = None if args.vpreset.lower() == "none" else args.vpreset
-        t = report["throughput"] = throughput(args.throughput_episodes, args.method, args.vcodec, preset,
-                                              args.output_rate)
-        print(f"throughput: {t['sim_s']:.1f} sim s in {t['wall_s']:.1f} wall s = {t['realtime_factor']:.2f}x real time "
-              f"(one 640x480 camera at 50 fps, {t['vcodec']}, {t['frames']} frames, {t['dataset_mb']:.1f} MB); "
-              f"{t['cpu_s_per_sim_s']:.2f} CPU s per sim s")
+        t = report["throughput"] = throughput(
+            args.throughput_episodes, args.method, args.vcodec, preset, args.output_rate
+        )
+        print(
+            f"throughput: {t['sim_s']:.1f} sim s in {t['wall_s']:.1f} wall s = {t['realtime_factor']:.2f}x real time "
+            f"(one 640x480 camera at 50 fps, {t['vcodec']}, {t['frames']} frames, {t['dataset_mb']:.1f} MB); "
+            f"{t['cpu_s_per_sim_s']:.2f} CPU s per sim s"
+        )
     report["machine"]["load_avg_end"] = os.getloadavg()
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=str))

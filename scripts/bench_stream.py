@@ -22,7 +22,17 @@ from uttg_collect.evaluation.recording import load_joint_stream
 from uttg_collect.evaluation.stream import benchmark
 from uttg_collect.kinematics.robot_config import load_robot
 
-METHODS = ["zoh", "linear", "ruckig", "uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf", "uttg-smooth", "uttg-fast"]
+METHODS = [
+    "zoh",
+    "linear",
+    "ruckig",
+    "uttg-precise",
+    "uttg-rapid",
+    "uttg-precise+kf",
+    "uttg-rapid+kf",
+    "uttg-smooth",
+    "uttg-fast",
+]
 START, END = "<!-- bench:stream:start -->", "<!-- bench:stream:end -->"
 
 
@@ -33,12 +43,18 @@ def targets(rate: float, res: dict, base: dict) -> dict[str, bool]:
     s, f = res["uttg-smooth"], res["uttg-fast"]
     ok = lambda r: r["limit_violations"] == 0 and r["nonfinite"] == 0  # noqa: E731
     smooth = (
-        ok(s) and s["mav"] <= (0.8 if low else 0.6) * base["mav"] and s["jerk_rms"] <= 0.2 * base["jerk_rms"]
-        and s["latency_ms"] <= base["latency_ms"] and s["tracking_error"] <= (0.003 if low else 0.002)
+        ok(s)
+        and s["mav"] <= (0.8 if low else 0.6) * base["mav"]
+        and s["jerk_rms"] <= 0.2 * base["jerk_rms"]
+        and s["latency_ms"] <= base["latency_ms"]
+        and s["tracking_error"] <= (0.003 if low else 0.002)
     )
     fast = (
-        ok(f) and f["latency_ms"] <= (0.6 if low else 0.5) * base["latency_ms"] and f["mav"] <= base["mav"]
-        and f["jerk_rms"] <= 0.5 * base["jerk_rms"] and f["tracking_error"] <= (0.005 if low else 0.003)
+        ok(f)
+        and f["latency_ms"] <= (0.6 if low else 0.5) * base["latency_ms"]
+        and f["mav"] <= base["mav"]
+        and f["jerk_rms"] <= 0.5 * base["jerk_rms"]
+        and f["tracking_error"] <= (0.005 if low else 0.003)
     )
     return {"smooth": smooth, "fast": fast, "plan_p99_le_1ms": max(r["plan_ms_p99"] for r in res.values()) <= 1.0}
 
@@ -90,8 +106,9 @@ def main() -> int:
     methods = args.methods.split(",")
     all_results, checks = {}, {}
     for rate in [float(r) for r in args.rates.split(",")]:
-        bench = benchmark(episodes, methods, rate, args.rate_out, limits, joints, progress=True,
-                          groups=robot.actuator_groups)
+        bench = benchmark(
+            episodes, methods, rate, args.rate_out, limits, joints, progress=True, groups=robot.actuator_groups
+        )
         all_results[rate] = bench.results
         if {"linear", "uttg-smooth", "uttg-fast"} <= set(methods):
             checks[rate] = targets(rate, bench.results, bench.results["linear"])
@@ -99,7 +116,15 @@ def main() -> int:
     text = table(all_results)
     print(text)
     if args.json:
-        args.json.write_text(json.dumps({"results": {str(k): v for k, v in all_results.items()}, "checks": {str(k): v for k, v in checks.items()}}, indent=2))
+        args.json.write_text(
+            json.dumps(
+                {
+                    "results": {str(k): v for k, v in all_results.items()},
+                    "checks": {str(k): v for k, v in checks.items()},
+                },
+                indent=2,
+            )
+        )
     if args.readme:
         readme = args.readme.read_text()
         if START not in readme or END not in readme:

@@ -32,8 +32,16 @@ DEFAULT_OUT = ROOT / "uttg_collect" / "robots" / "aloha" / "aloha.urdf"
 SCENE = "bimanual_viperx_transfer_cube.xml"
 ARMS = ("vx300s_left", "vx300s_right")
 VELOCITY = {"hinge": math.pi, "slide": 1.0}  # rad/s, m/s (Interbotix)
-EFFORT = {"waist": 10.0, "shoulder": 20.0, "elbow": 15.0, "forearm_roll": 2.0, "wrist_angle": 5.0,
-          "wrist_rotate": 1.0, "left_finger": 5.0, "right_finger": 5.0}  # N·m, N (Interbotix)
+EFFORT = {
+    "waist": 10.0,
+    "shoulder": 20.0,
+    "elbow": 15.0,
+    "forearm_roll": 2.0,
+    "wrist_angle": 5.0,
+    "wrist_rotate": 1.0,
+    "left_finger": 5.0,
+    "right_finger": 5.0,
+}  # N·m, N (Interbotix)
 
 
 def gym_aloha_assets() -> Path:
@@ -129,9 +137,13 @@ def joint_element(model: mujoco.MjModel, body: int) -> list[str]:
     parent = model.body(model.body_parentid[body]).name
     pos, rot = model.body_pos[body], quat_to_matrix(model.body_quat[body])
     if model.body_jntnum[body] == 0:
-        return [f"  <joint name={quoteattr(name + '_fixed')} type=\"fixed\">",
-                f"    <parent link={quoteattr(parent)}/>", f"    <child link={quoteattr(name)}/>",
-                f"    {origin(pos, rot)}", "  </joint>"]
+        return [
+            f'  <joint name={quoteattr(name + "_fixed")} type="fixed">',
+            f"    <parent link={quoteattr(parent)}/>",
+            f"    <child link={quoteattr(name)}/>",
+            f"    {origin(pos, rot)}",
+            "  </joint>",
+        ]
     if model.body_jntnum[body] != 1:
         raise SystemExit(f"body {name} has {model.body_jntnum[body]} joints; a URDF link has one")
     j = model.body_jntadr[body]
@@ -145,7 +157,7 @@ def joint_element(model: mujoco.MjModel, body: int) -> list[str]:
         leader = quoteattr(jname.replace("/right_finger", "/left_finger"))
         mimic = [f'    <mimic joint={leader} multiplier="-1" offset="0"/>']
     return [
-        f"  <joint name={quoteattr(jname)} type=\"{'revolute' if kind == 'hinge' else 'prismatic'}\">",
+        f'  <joint name={quoteattr(jname)} type="{"revolute" if kind == "hinge" else "prismatic"}">',
         f"    <parent link={quoteattr(parent)}/>",
         f"    <child link={quoteattr(name)}/>",
         f"    {origin(pos, rot)}",

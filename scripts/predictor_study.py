@@ -38,8 +38,9 @@ def main() -> int:
     parser.add_argument("--delays-ms", default="0,40,80")
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
     parser.add_argument("--out", type=Path, default=Path("docs/predictor_study.png"))
-    parser.add_argument("--pairs", default=",".join(f"{a}/{b}" for a, b in PAIRS),
-                        help="comma-separated WITHOUT/WITH method pairs")
+    parser.add_argument(
+        "--pairs", default=",".join(f"{a}/{b}" for a, b in PAIRS), help="comma-separated WITHOUT/WITH method pairs"
+    )
     parser.add_argument("--readme", type=Path, default=None)
     args = parser.parse_args()
 
@@ -50,9 +51,17 @@ def main() -> int:
     delays = [float(d) for d in args.delays_ms.split(",")]
     rows = {}
     for delay in delays:
-        bench = benchmark(episodes, methods, args.rate_in, args.rate_out, robot.action_limits(),
-                          np.asarray(robot.arm_indices), delay_s=delay / 1000.0, progress=True,
-                          groups=robot.actuator_groups)
+        bench = benchmark(
+            episodes,
+            methods,
+            args.rate_in,
+            args.rate_out,
+            robot.action_limits(),
+            np.asarray(robot.arm_indices),
+            delay_s=delay / 1000.0,
+            progress=True,
+            groups=robot.actuator_groups,
+        )
         rows[delay] = bench.results
     lines = [
         f"Measured {datetime.date.today().isoformat()} (`scripts/predictor_study.py`, {len(episodes)} dev episodes, "
@@ -65,8 +74,10 @@ def main() -> int:
         for plain, predicted in pairs:
             e0, e1 = res[plain]["tracking_error_lag0"], res[predicted]["tracking_error_lag0"]
             m0, m1 = res[plain]["mav"], res[predicted]["mav"]
-            lines.append(f"| {delay:g} | {LABELS.get(plain, plain)} → {predicted} | {1000 * e0:.2f} / {1000 * e1:.2f} | "
-                         f"{100 * (1 - e1 / e0):.0f} % | {m0:.3f} / {m1:.3f} | {m1 / m0:.2f} |")
+            lines.append(
+                f"| {delay:g} | {LABELS.get(plain, plain)} → {predicted} | {1000 * e0:.2f} / {1000 * e1:.2f} | "
+                f"{100 * (1 - e1 / e0):.0f} % | {m0:.3f} / {m1:.3f} | {m1 / m0:.2f} |"
+            )
     text = "\n".join(lines)
     print(text)
 

@@ -76,8 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     index = resample(t, args.rate)
     sock = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET, socket.SOCK_DGRAM)
     seq = time.time_ns() // 1000
-    print(f"sending {len(index)} poses ({poses.shape[1]} per datagram) to udp://{args.host}:{args.port}"
-          f"{' signed' if secret else ''}; Ctrl-C to stop", file=sys.stderr)
+    print(
+        f"sending {len(index)} poses ({poses.shape[1]} per datagram) to udp://{args.host}:{args.port}"
+        f"{' signed' if secret else ''}; Ctrl-C to stop",
+        file=sys.stderr,
+    )
     try:
         while True:
             start = time.perf_counter()

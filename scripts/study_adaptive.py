@@ -53,16 +53,21 @@ def main() -> int:
     print(f"{datetime.date.today().isoformat()}, {len(episodes)} episodes, output {args.rate_out:g} Hz")
     record = {}
     for rate, delay in cases:
-        res = benchmark(episodes, methods, rate, args.rate_out, limits, joints, delay_s=delay / 1000.0,
-                        groups=robot.actuator_groups).results
+        res = benchmark(
+            episodes, methods, rate, args.rate_out, limits, joints, delay_s=delay / 1000.0, groups=robot.actuator_groups
+        ).results
         base = res["linear"]
-        print(f"\n{rate:g} Hz, delay {delay:g} ms  (linear: MAV {base['mav']:.3f} rad/s², jerk {base['jerk_rms']:.0f},"
-              f" latency {base['latency_ms']:.1f} ms)")
+        print(
+            f"\n{rate:g} Hz, delay {delay:g} ms  (linear: MAV {base['mav']:.3f} rad/s², jerk {base['jerk_rms']:.0f},"
+            f" latency {base['latency_ms']:.1f} ms)"
+        )
         print(f"{'method':<92} {'MAV×':>6} {'jerk×':>6} {'lat ms':>7} {'lat×':>5} {'err':>6} {'err0':>6} {'viol':>5}")
         for name, r in res.items():
-            print(f"{name:<92} {r['mav'] / base['mav']:6.3f} {r['jerk_rms'] / base['jerk_rms']:6.3f} "
-                  f"{r['latency_ms']:7.1f} {r['latency_ms'] / base['latency_ms']:5.2f} {1000 * r['tracking_error']:6.2f} "
-                  f"{1000 * r['tracking_error_lag0']:6.2f} {r['limit_violations'] + r['nonfinite']:5d}")
+            print(
+                f"{name:<92} {r['mav'] / base['mav']:6.3f} {r['jerk_rms'] / base['jerk_rms']:6.3f} "
+                f"{r['latency_ms']:7.1f} {r['latency_ms'] / base['latency_ms']:5.2f} {1000 * r['tracking_error']:6.2f} "
+                f"{1000 * r['tracking_error_lag0']:6.2f} {r['limit_violations'] + r['nonfinite']:5d}"
+            )
         sys.stdout.flush()
         record[f"{rate:g}Hz_{delay:g}ms"] = res
     if args.json:

@@ -53,8 +53,16 @@ def design(u: np.ndarray, taps: int, ratio: int) -> np.ndarray:
 class Problem:
     """Episode data prepared once: regressors, targets, and the index of the scored window."""
 
-    def __init__(self, episodes: list[Episode], joints: np.ndarray, rate_in: float, rate_out: float,
-                 taps: int, target: str, smooth_lam: float) -> None:
+    def __init__(
+        self,
+        episodes: list[Episode],
+        joints: np.ndarray,
+        rate_in: float,
+        rate_out: float,
+        taps: int,
+        target: str,
+        smooth_lam: float,
+    ) -> None:
         self.ratio = int(round(rate_out / rate_in))
         self.taps = taps
         self.rate_in, self.rate_out = rate_in, rate_out
@@ -67,8 +75,9 @@ class Problem:
             arm = u[:, joints]
             if target == "smooth":
                 t_in = stream.stamps
-                ref = np.column_stack([make_smoothing_spline(t_in, arm[:, j], lam=smooth_lam)(t_in)
-                                       for j in range(arm.shape[1])])
+                ref = np.column_stack(
+                    [make_smoothing_spline(t_in, arm[:, j], lam=smooth_lam)(t_in) for j in range(arm.shape[1])]
+                )
             else:
                 ref = truth[:, joints]
             x = design(arm, taps, self.ratio)  # (M, J, P)
@@ -130,9 +139,13 @@ class Problem:
             n = k * self.ratio + delay_steps
             ok = (n < m) & valid[np.minimum(n, m - 1)]
             rt = (y[n[ok]] - ref[k[ok]]).reshape(-1)
-            out.append((1.0 / np.maximum(np.abs(d2[valid[1:-1]]).reshape(-1), eps[0]),
-                        1.0 / np.maximum(np.abs(d3[valid[1:-2]]).reshape(-1), eps[1]),
-                        1.0 / np.maximum(np.abs(rt), eps[2])))
+            out.append(
+                (
+                    1.0 / np.maximum(np.abs(d2[valid[1:-1]]).reshape(-1), eps[0]),
+                    1.0 / np.maximum(np.abs(d3[valid[1:-2]]).reshape(-1), eps[1]),
+                    1.0 / np.maximum(np.abs(rt), eps[2]),
+                )
+            )
         return out
 
     def solve(self, delay_steps: int, beta: float, gamma: float, irls: int = 0) -> np.ndarray:
@@ -200,20 +213,38 @@ def main() -> int:
     linear = prob.score(ident.reshape(-1), limits, joints)
     print(f"linear-as-filter: {json.dumps(linear)}", flush=True)
     rows = []
-    print(f"{'D ms':>5} {'beta':>8} {'MAV':>7} {'MAVr':>6} {'jerk':>7} {'jerkr':>6} {'lat ms':>7} {'err mrad':>8} {'max':>6}")
+    print(
+        f"{'D ms':>5} {'beta':>8} {'MAV':>7} {'MAVr':>6} {'jerk':>7} {'jerkr':>6} {'lat ms':>7} {'err mrad':>8} {'max':>6}"
+    )
     for d_ms in [float(x) for x in args.delays_ms.split(",")]:
         steps = int(round(d_ms / step_ms))
         for beta in [float(b) for b in args.betas.split(",")]:
             w = prob.solve(steps, beta, args.gamma, args.irls)
             r = prob.score(w, limits, joints)
-            r.update(delay_ms=d_ms, beta=beta, mav_ratio=r["mav"] / linear["mav"],
-                     jerk_ratio=r["jerk_rms"] / linear["jerk_rms"])
+            r.update(
+                delay_ms=d_ms,
+                beta=beta,
+                mav_ratio=r["mav"] / linear["mav"],
+                jerk_ratio=r["jerk_rms"] / linear["jerk_rms"],
+            )
             rows.append(r)
-            print(f"{d_ms:5.0f} {beta:8.0e} {r['mav']:7.3f} {r['mav_ratio']:6.3f} {r['jerk_rms']:7.0f} "
-                  f"{r['jerk_ratio']:6.3f} {r['latency_ms']:7.1f} {1000 * r['tracking_error']:8.2f} "
-                  f"{1000 * r['max_error']:6.1f}", flush=True)
+            print(
+                f"{d_ms:5.0f} {beta:8.0e} {r['mav']:7.3f} {r['mav_ratio']:6.3f} {r['jerk_rms']:7.0f} "
+                f"{r['jerk_ratio']:6.3f} {r['latency_ms']:7.1f} {1000 * r['tracking_error']:8.2f} "
+                f"{1000 * r['max_error']:6.1f}",
+                flush=True,
+            )
     if args.json:
-        args.json.write_text(json.dumps({"linear": linear, "rows": rows, "args": vars(args) | {"input": str(args.input), "json": str(args.json)}}, indent=1))
+        args.json.write_text(
+            json.dumps(
+                {
+                    "linear": linear,
+                    "rows": rows,
+                    "args": vars(args) | {"input": str(args.input), "json": str(args.json)},
+                },
+                indent=1,
+            )
+        )
     return 0
 
 

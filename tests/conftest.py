@@ -41,13 +41,17 @@ def _allowed(reason: str, item: pytest.Item | None = None) -> bool:
 
 
 def _as_failure(reason: str) -> str:
-    return (f"skipped under {NO_SKIP_ENV}=1, where every locked dependency must be importable and every "
-            f"test must run: {reason}\n(allow a skip that is legitimate by design in tests/conftest.py "
-            "ALLOWED_SKIPS or with @pytest.mark.allowed_skip)")
+    return (
+        f"skipped under {NO_SKIP_ENV}=1, where every locked dependency must be importable and every "
+        f"test must run: {reason}\n(allow a skip that is legitimate by design in tests/conftest.py "
+        "ALLOWED_SKIPS or with @pytest.mark.allowed_skip)"
+    )
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Generator[None, pytest.TestReport, pytest.TestReport]:
+def pytest_runtest_makereport(
+    item: pytest.Item, call: pytest.CallInfo
+) -> Generator[None, pytest.TestReport, pytest.TestReport]:
     report = yield
     if report.skipped and not hasattr(report, "wasxfail") and _enforced():
         reason = _skip_reason(report.longrepr)
@@ -58,7 +62,9 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Gener
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_make_collect_report(collector: pytest.Collector) -> Generator[None, pytest.CollectReport, pytest.CollectReport]:
+def pytest_make_collect_report(
+    collector: pytest.Collector,
+) -> Generator[None, pytest.CollectReport, pytest.CollectReport]:
     """A module-level ``importorskip`` skips at collection: the same rule."""
     report = yield
     if report.skipped and _enforced():

@@ -16,7 +16,11 @@ def test_every_project_exception_derives_from_uttg_error() -> None:
     for info in pkgutil.walk_packages(uttg_collect.__path__, "uttg_collect."):
         module = importlib.import_module(info.name)
         for name, obj in vars(module).items():
-            if (inspect.isclass(obj) and issubclass(obj, BaseException) and obj.__module__ == info.name
-                    and not issubclass(obj, UttgError)):
+            if (
+                inspect.isclass(obj)
+                and issubclass(obj, BaseException)
+                and obj.__module__ == info.name
+                and not issubclass(obj, UttgError)
+            ):
                 orphans.append(f"{info.name}.{name}")
     assert not orphans, f"exceptions outside UttgError: {orphans}"

@@ -59,8 +59,9 @@ def lerobot_loop(multiplier, ticks, rate_in, signal, start, seconds=2.0):
     return np.array(out)
 
 
-@pytest.mark.parametrize(("rate_in", "rate_out", "expected"), [(25, 200, 8), (30, 200, 7), (10, 200, 20),
-                                                               (200, 100, 1), (60, 200, 3)])
+@pytest.mark.parametrize(
+    ("rate_in", "rate_out", "expected"), [(25, 200, 8), (30, 200, 7), (10, 200, 20), (200, 100, 1), (60, 200, 3)]
+)
 def test_multiplier_is_the_rounded_rate_ratio(rate_in, rate_out, expected):
     assert lerobot_multiplier(rate_in, rate_out) == expected
     assert make_follower("lerobot-linear", bounded_limits(), rate_in, rate_out).multiplier == expected
@@ -89,8 +90,9 @@ def test_integer_ratio_is_linear_one_output_tick_earlier(rate_in, rate_out, sign
     inside = inside[inside % m != m - 1]
     np.testing.assert_allclose(lerobot[inside, 1], linear[inside + 1, 1], rtol=0, atol=1e-9)
     if signal is ramp:  # same tick: one output period of the ramp's motion apart
-        np.testing.assert_allclose(np.abs(lerobot[:, 0] - linear[:, 0]).max(axis=0), np.array([0.3, 0.2]) / rate_out,
-                                   rtol=1e-9)
+        np.testing.assert_allclose(
+            np.abs(lerobot[:, 0] - linear[:, 0]).max(axis=0), np.array([0.3, 0.2]) / rate_out, rtol=1e-9
+        )
 
 
 def test_non_integer_ratio_differs_from_linear():
@@ -127,8 +129,10 @@ def test_takes_no_parameters():
 
 
 def test_trajectory_package_and_other_methods_do_not_import_lerobot():
-    code = ("import sys; import numpy as np; from uttg_collect.methods import make_follower; "
-            "from uttg_collect.trajectory.limits import JointLimits; one = np.ones(2); "
-            "make_follower('oneeuro:beta=16', JointLimits(-one, one, one, one, one), 25, 200); "
-            "assert not any(m.split('.')[0] == 'lerobot' for m in sys.modules), 'lerobot imported'")
+    code = (
+        "import sys; import numpy as np; from uttg_collect.methods import make_follower; "
+        "from uttg_collect.trajectory.limits import JointLimits; one = np.ones(2); "
+        "make_follower('oneeuro:beta=16', JointLimits(-one, one, one, one, one), 25, 200); "
+        "assert not any(m.split('.')[0] == 'lerobot' for m in sys.modules), 'lerobot imported'"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

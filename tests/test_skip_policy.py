@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-CASES = '''
+CASES = """
 import pytest
 
 def test_runs():
@@ -29,15 +29,15 @@ def test_marked():
 @pytest.mark.xfail(reason="known")
 def test_expected_failure():
     assert False
-'''
+"""
 
-COLLECT_SKIP = '''
+COLLECT_SKIP = """
 import pytest
 pytest.importorskip("no_such_module_uttg_either")
 
 def test_never_collected():
     pass
-'''
+"""
 
 
 def _run(tmp_path: Path, no_skip: str | None, source: str = CASES) -> tuple[int, str]:
@@ -48,8 +48,14 @@ def _run(tmp_path: Path, no_skip: str | None, source: str = CASES) -> tuple[int,
     env = {k: v for k, v in os.environ.items() if k != "UTTG_NO_SKIP"}
     if no_skip is not None:
         env["UTTG_NO_SKIP"] = no_skip
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-rA", "-p", "no:cacheprovider", "-p", "no:randomly",
-                           str(tmp_path)], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-rA", "-p", "no:cacheprovider", "-p", "no:randomly", str(tmp_path)],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     return proc.returncode, proc.stdout
 
 

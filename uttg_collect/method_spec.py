@@ -146,8 +146,12 @@ class MethodSpec:
 
     def overridden(self, other: MethodSpec) -> MethodSpec:
         """This spec with ``other``'s values on top (a preset plus the user's parameters)."""
-        return MethodSpec(self.base, {**self.generator, **other.generator}, {**self.predictor, **other.predictor},
-                          {**self.one_euro, **other.one_euro})
+        return MethodSpec(
+            self.base,
+            {**self.generator, **other.generator},
+            {**self.predictor, **other.predictor},
+            {**self.one_euro, **other.one_euro},
+        )
 
     def without_predictor(self) -> MethodSpec:
         """The same method without its Kalman predictor (``--generator.predict false``)."""

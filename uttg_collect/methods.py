@@ -46,8 +46,16 @@ from uttg_collect.trajectory.generator import GeneratorConfig, Mode, OnlineGener
 from uttg_collect.trajectory.grouped import GroupedFollower
 from uttg_collect.trajectory.limits import JointLimits
 
-__all__ = ["BASE_METHODS", "MODES", "PRESETS", "MethodSpec", "UnknownMethodError", "available_methods",
-           "make_follower", "parse_method"]
+__all__ = [
+    "BASE_METHODS",
+    "MODES",
+    "PRESETS",
+    "MethodSpec",
+    "UnknownMethodError",
+    "available_methods",
+    "make_follower",
+    "parse_method",
+]
 
 #: Tuned operating points (see docs/benchmarks.md), one typed spec each; retune by editing the values.
 PRESETS: dict[str, MethodSpec] = {
@@ -58,9 +66,16 @@ PRESETS: dict[str, MethodSpec] = {
     # quintic, and 2 of 8 grasps failed.)
     "uttg-smooth": MethodSpec(
         "uttg-rapid+kf",
-        generator={"grid_latency": periods(1.5), "prediction_horizon": periods(0), "prediction_points": 1,
-                   "mu": 0.5, "replan_every_tick": False, "reach_fraction": 0.9,
-                   "adaptive_min_cutoff": 1.0, "adaptive_beta": 256.0},
+        generator={
+            "grid_latency": periods(1.5),
+            "prediction_horizon": periods(0),
+            "prediction_points": 1,
+            "mu": 0.5,
+            "replan_every_tick": False,
+            "reach_fraction": 0.9,
+            "adaptive_min_cutoff": 1.0,
+            "adaptive_beta": 256.0,
+        },
         predictor={"process_noise": 2.0},
     ),
     # Latency first: knots one input period after each sample, three predicted points leading by 1.25 input
@@ -69,9 +84,17 @@ PRESETS: dict[str, MethodSpec] = {
     # 50 Hz their 10 ms horizon left no room to brake and the error grew to ~90 mrad.)
     "uttg-fast": MethodSpec(
         "uttg-rapid+kf",
-        generator={"grid_latency": periods(1), "prediction_horizon": periods(1.25), "prediction_points": 3,
-                   "prediction_weight": 0.05, "mu": 0.8, "replan_every_tick": False, "reach_fraction": 0.9,
-                   "adaptive_min_cutoff": 1.0, "adaptive_beta": 256.0},
+        generator={
+            "grid_latency": periods(1),
+            "prediction_horizon": periods(1.25),
+            "prediction_points": 3,
+            "prediction_weight": 0.05,
+            "mu": 0.8,
+            "replan_every_tick": False,
+            "reach_fraction": 0.9,
+            "adaptive_min_cutoff": 1.0,
+            "adaptive_beta": 256.0,
+        },
         predictor={"process_noise": 5.0},
     ),
 }
@@ -112,8 +135,9 @@ def make_follower(
     return build_follower(parse_method(spec), limits, rate_in, rate_out, spec)
 
 
-def build_follower(method: MethodSpec, limits: JointLimits, rate_in: float, rate_out: float,
-                   spec: str | None = None) -> Follower:
+def build_follower(
+    method: MethodSpec, limits: JointLimits, rate_in: float, rate_out: float, spec: str | None = None
+) -> Follower:
     """The follower of a parsed spec (one actuator group); ``spec`` names it in error messages."""
     spec = spec if spec is not None else method.canonical()
     name, input_period = method.base, 1.0 / rate_in
@@ -137,8 +161,12 @@ def build_follower(method: MethodSpec, limits: JointLimits, rate_in: float, rate
 
     mode = Mode.PRECISE if name.startswith("uttg-precise") else Mode.RAPID
     try:
-        config = GeneratorConfig(mode=mode, input_period=input_period, output_period=1.0 / rate_out,
-                                 **resolved(method, "generator", input_period))
+        config = GeneratorConfig(
+            mode=mode,
+            input_period=input_period,
+            output_period=1.0 / rate_out,
+            **resolved(method, "generator", input_period),
+        )
     except (ValueError, TypeError) as err:
         raise UnknownMethodError(f"bad parameters in {spec!r}: {err}") from err
     predictor = None
@@ -146,8 +174,7 @@ def build_follower(method: MethodSpec, limits: JointLimits, rate_in: float, rate
         from uttg_collect.predict.kalman_predictor import KalmanPredictor, PredictorConfig  # filterpy: ~1-4 s
 
         try:
-            predictor_config = PredictorConfig(input_period=input_period,
-                                               **resolved(method, "predictor", input_period))
+            predictor_config = PredictorConfig(input_period=input_period, **resolved(method, "predictor", input_period))
         except (ValueError, TypeError) as err:
             raise UnknownMethodError(f"bad predictor parameters in {spec!r}: {err}") from err
         predictor = KalmanPredictor(limits.num_joints, predictor_config)

@@ -22,8 +22,9 @@ def _version(name: str) -> str | None:
 
 def _git(*args: str) -> str | None:
     try:
-        out = subprocess.run(["git", *args], cwd=Path(__file__).resolve().parent, capture_output=True, text=True,
-                             timeout=5, check=True)
+        out = subprocess.run(
+            ["git", *args], cwd=Path(__file__).resolve().parent, capture_output=True, text=True, timeout=5, check=True
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip()
@@ -51,8 +52,12 @@ def software() -> Software:
     if commit is not None:
         status = _git("status", "--porcelain", "--untracked-files=no", "--", "uttg_collect")
         dirty = None if status is None else bool(status)
-    return {"uttg_collect": _version(DISTRIBUTION), "git_commit": commit, "git_dirty": dirty,
-            "packages": {name: _version(name) for name in TRACKED}}
+    return {
+        "uttg_collect": _version(DISTRIBUTION),
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "packages": {name: _version(name) for name in TRACKED},
+    }
 
 
 def generator_changed(recorded: dict | None) -> str | None:

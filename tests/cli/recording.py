@@ -36,7 +36,18 @@ def record_until_signalled(root: Path, after_s: float, send: Callable[[], None],
     thread = threading.Thread(target=signal_later, daemon=True)
     thread.start()
     try:
-        return main(["--dataset.root", str(root), "--dataset.num_episodes", "50", "--dataset.episode_time_s", "1",
-                     "--dataset.fps", "10", *SMALL])
+        return main(
+            [
+                "--dataset.root",
+                str(root),
+                "--dataset.num_episodes",
+                "50",
+                "--dataset.episode_time_s",
+                "1",
+                "--dataset.fps",
+                "10",
+                *SMALL,
+            ]
+        )
     finally:
         done.set()

@@ -35,8 +35,12 @@ def _assert_one_line_refusal(proc: subprocess.CompletedProcess, *needles: str) -
 def files(tmp_path_factory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("inputs")
     out = {
-        "malformed": d / "malformed.yaml", "unknown": d / "unknown.yaml", "list": d / "list.yaml",
-        "badvalue": d / "badvalue.yaml", "garbage": d / "garbage.npz", "npy": d / "array.npz",
+        "malformed": d / "malformed.yaml",
+        "unknown": d / "unknown.yaml",
+        "list": d / "list.yaml",
+        "badvalue": d / "badvalue.yaml",
+        "garbage": d / "garbage.npz",
+        "npy": d / "array.npz",
         "joints": d / "joints.npz",
     }
     out["malformed"].write_text("robot: aloha\ndataset:\n  fps: [1, 2\n")
@@ -79,8 +83,10 @@ RECORD_CASES = {
     "bad log level": (["--log_level", "LOUD"], ["--log_level"]),
     "bad port": (["--source.type", "pose_stream", "--source.port", "0"], ["--source.port"]),
     "bad method parameter": (["--generator.method", "uttg-rapid:mu=7"], ["mu"]),
-    "two keys for one field": (["--generator.method", "uttg-rapid:grid_ms=30:grid_periods=1"],
-                               ["generator.method", "grid_ms", "grid_periods"]),
+    "two keys for one field": (
+        ["--generator.method", "uttg-rapid:grid_ms=30:grid_periods=1"],
+        ["generator.method", "grid_ms", "grid_periods"],
+    ),
     "unknown method key": (["--generator.method", "uttg-rapid:horizon=3"], ["horizon_ms", "accepts"]),
 }
 
@@ -100,8 +106,9 @@ def test_record_refuses_bad_input(case, files, tmp_path) -> None:
 def test_record_keeps_string_values_as_given(tmp_path) -> None:
     from uttg_collect.cli.record import parse_config
 
-    cfg = parse_config(["--source.type", "pose_stream", "--source.host", "::", "--dataset.repo_id", "yes",
-                        "--dataset.vpreset", "null"])
+    cfg = parse_config(
+        ["--source.type", "pose_stream", "--source.host", "::", "--dataset.repo_id", "yes", "--dataset.vpreset", "null"]
+    )
     assert cfg.source.host == "::" and cfg.dataset.repo_id == "yes" and cfg.dataset.vpreset is None
     cfg = parse_config(["--source.type=pose_stream", "--source.host=0.0.0.0"])
     assert cfg.source.host == "0.0.0.0"
@@ -132,36 +139,58 @@ def test_evaluate_stream_refuses_bad_input(case, files, tmp_path) -> None:
     if "--input" not in args:
         args = ["--input", str(files["joints"]), *args]
     outputs = [tmp_path / "out.json", tmp_path / "dump.npz", tmp_path / "plot.png"]
-    proc = _run("uttg-evaluate", ["stream", *args, "--json", str(outputs[0]), "--dump", str(outputs[1]),
-                                  "--plot", str(outputs[2])], tmp_path)
+    proc = _run(
+        "uttg-evaluate",
+        ["stream", *args, "--json", str(outputs[0]), "--dump", str(outputs[1]), "--plot", str(outputs[2])],
+        tmp_path,
+    )
     _assert_one_line_refusal(proc, *needles)
     assert not any(p.exists() for p in outputs)
 
 
 OTHER_CASES = {
-    "success rate-in nan": ("uttg-evaluate", ["success", "--input", "{joints}", "--task", "aloha_transfer_cube",
-                                               "--rate-in", "nan"], ["--rate-in"]),
-    "success rate-out zero": ("uttg-evaluate", ["success", "--input", "{joints}", "--task", "aloha_transfer_cube",
-                                                 "--rate-out", "0"], ["--rate-out"]),
-    "success rate-out below rate-in": ("uttg-evaluate", ["success", "--input", "{joints}", "--task",
-                                                          "aloha_transfer_cube", "--rate-in", "50", "--rate-out", "20"],
-                                       ["--rate-out"]),
-    "success garbage npz": ("uttg-evaluate", ["success", "--input", "{garbage}", "--task", "aloha_transfer_cube"],
-                            ["--input", ".npz"]),
-    "success unknown method": ("uttg-evaluate", ["success", "--input", "{joints}", "--task", "aloha_transfer_cube",
-                                                  "--methods", "warp"], ["warp"]),
+    "success rate-in nan": (
+        "uttg-evaluate",
+        ["success", "--input", "{joints}", "--task", "aloha_transfer_cube", "--rate-in", "nan"],
+        ["--rate-in"],
+    ),
+    "success rate-out zero": (
+        "uttg-evaluate",
+        ["success", "--input", "{joints}", "--task", "aloha_transfer_cube", "--rate-out", "0"],
+        ["--rate-out"],
+    ),
+    "success rate-out below rate-in": (
+        "uttg-evaluate",
+        ["success", "--input", "{joints}", "--task", "aloha_transfer_cube", "--rate-in", "50", "--rate-out", "20"],
+        ["--rate-out"],
+    ),
+    "success garbage npz": (
+        "uttg-evaluate",
+        ["success", "--input", "{garbage}", "--task", "aloha_transfer_cube"],
+        ["--input", ".npz"],
+    ),
+    "success unknown method": (
+        "uttg-evaluate",
+        ["success", "--input", "{joints}", "--task", "aloha_transfer_cube", "--methods", "warp"],
+        ["warp"],
+    ),
     "evaluate no subcommand": ("uttg-evaluate", [], ["uttg-evaluate"]),
     "evaluate unknown flag": ("uttg-evaluate", ["stream", "--input", "{joints}", "--bogus"], ["--bogus"]),
     "dataset not a dataset": ("uttg-evaluate", ["dataset", "--root", "{tmp}/none", "--out", "{tmp}/report"], ["none"]),
-    "dataset z threshold": ("uttg-evaluate", ["dataset", "--root", "{tmp}/none", "--out", "{tmp}/report",
-                                              "--z-threshold", "0"], ["--z-threshold"]),
+    "dataset z threshold": (
+        "uttg-evaluate",
+        ["dataset", "--root", "{tmp}/none", "--out", "{tmp}/report", "--z-threshold", "0"],
+        ["--z-threshold"],
+    ),
     "replay not a dataset": ("uttg-replay", ["--root", "{tmp}/none", "--json", "{tmp}/report.json"], ["none"]),
-    "replay rate zero": ("uttg-replay", ["--root", "{tmp}/none", "--source", "input", "--rate-in", "0"],
-                         ["--rate-in"]),
+    "replay rate zero": ("uttg-replay", ["--root", "{tmp}/none", "--source", "input", "--rate-in", "0"], ["--rate-in"]),
     "replay episode not a number": ("uttg-replay", ["--root", "{tmp}/none", "--episode", "x"], ["--episode"]),
     "config unknown robot": ("uttg-config", ["show", "--robot", "ur5_nope"], ["ur5_nope"]),
-    "config missing urdf": ("uttg-config", ["generate", "--urdf", "{tmp}/nope.urdf", "--out", "{tmp}/report/r.yaml"],
-                            ["nope.urdf"]),
+    "config missing urdf": (
+        "uttg-config",
+        ["generate", "--urdf", "{tmp}/nope.urdf", "--out", "{tmp}/report/r.yaml"],
+        ["nope.urdf"],
+    ),
     "config no subcommand": ("uttg-config", [], ["uttg-config"]),
 }
 

@@ -9,9 +9,21 @@ from uttg_collect.cli.evaluate import main
 from uttg_collect.kinematics.fk import ForwardKinematics
 from uttg_collect.kinematics.robot_config import load_robot
 
-KEYS = {"mav", "jerk_rms", "latency_ms", "tracking_error", "max_error", "limit_violations", "nonfinite",
-        "plan_ms_mean", "plan_ms_p99", "episodes", "tracking_error_lag0", "tracking_error_feasible",
-        "tracking_error_lag0_feasible"}
+KEYS = {
+    "mav",
+    "jerk_rms",
+    "latency_ms",
+    "tracking_error",
+    "max_error",
+    "limit_violations",
+    "nonfinite",
+    "plan_ms_mean",
+    "plan_ms_p99",
+    "episodes",
+    "tracking_error_lag0",
+    "tracking_error_feasible",
+    "tracking_error_lag0_feasible",
+}
 
 
 def joint_recording(robot, seconds=2.5, rate=50.0, episodes=2):
@@ -37,9 +49,25 @@ def test_joint_stream_json_contract(tmp_path, capsys):
     t, q, ep = joint_recording(robot)
     path = tmp_path / "joints.npz"
     np.savez(path, timestamp=t, action=q.astype(np.float32), episode_index=ep)
-    out = run_json(capsys, "--input", str(path), "--robot", "aloha", "--rate-in", "25", "--rate-out", "200",
-                   "--methods", "zoh,linear,uttg-smooth,uttg-rapid+kf:mu=0.3:horizon_ms=30", "--episodes", "0,1",
-                   "--dump", str(tmp_path / "dump.npz"), "--plot", str(tmp_path / "plot.png"))
+    out = run_json(
+        capsys,
+        "--input",
+        str(path),
+        "--robot",
+        "aloha",
+        "--rate-in",
+        "25",
+        "--rate-out",
+        "200",
+        "--methods",
+        "zoh,linear,uttg-smooth,uttg-rapid+kf:mu=0.3:horizon_ms=30",
+        "--episodes",
+        "0,1",
+        "--dump",
+        str(tmp_path / "dump.npz"),
+        "--plot",
+        str(tmp_path / "plot.png"),
+    )
     assert out["rate_in"] == 25 and out["rate_out"] == 200
     assert set(out["results"]) == {"zoh", "linear", "uttg-smooth", "uttg-rapid+kf:mu=0.3:horizon_ms=30"}
     for result in out["results"].values():
@@ -57,8 +85,19 @@ def test_pose_stream_goes_through_ik(tmp_path, capsys):
     poses = ForwardKinematics(robot).from_action(q)
     path = tmp_path / "poses.npz"
     np.savez(path, pose=poses[:, 0], gripper=q[:, 7])  # no timestamp: --input-rate gives it
-    out = run_json(capsys, "--input", str(path), "--robot", "franka", "--input-rate", "50", "--rate-in", "25",
-                   "--methods", "linear,uttg-fast")
+    out = run_json(
+        capsys,
+        "--input",
+        str(path),
+        "--robot",
+        "franka",
+        "--input-rate",
+        "50",
+        "--rate-in",
+        "25",
+        "--methods",
+        "linear,uttg-fast",
+    )
     for result in out["results"].values():
         assert result["ik_pos_err_mm_p95"] < 1.0 and result["ik_rot_err_deg_p95"] < 0.5
         assert result["ik_ms_p99"] > 0
@@ -101,26 +140,74 @@ def test_transport_delay_is_scored_against_the_true_motion(tmp_path, capsys):
 
 def test_joint_condition_with_flags_writes_what_it_ran(tmp_path, capsys):
     path = joint_file(tmp_path, load_robot("aloha"), episodes=1)
-    out = run_json(capsys, "--input", str(path), "--methods", "linear", "--condition", "leader-usb",
-                   "--stamps", "arrival", "--loss", "0.1:2", "--jitter", "lognormal:median=5:p99=40",
-                   "--noise-mrad", "1", "--seed", "4")
+    out = run_json(
+        capsys,
+        "--input",
+        str(path),
+        "--methods",
+        "linear",
+        "--condition",
+        "leader-usb",
+        "--stamps",
+        "arrival",
+        "--loss",
+        "0.1:2",
+        "--jitter",
+        "lognormal:median=5:p99=40",
+        "--noise-mrad",
+        "1",
+        "--seed",
+        "4",
+    )
     cond = out["condition"]
     assert (cond["stamps"], cond["loss"], cond["loss_burst"], cond["noise_mrad"], cond["seed"]) == (
-        "arrival", 0.1, 2.0, 1.0, 4)
+        "arrival",
+        0.1,
+        2.0,
+        1.0,
+        4,
+    )
     assert cond["jitter"] == "lognormal:median=5:p99=40"
     linear = out["results"]["linear"]
     assert 0.5 < linear["inputs_delivered"] < 1.0
     assert linear["latency_ms"] > 45  # the random delay shows as lag behind the true motion
-    again = run_json(capsys, "--input", str(path), "--methods", "linear", "--condition", "leader-usb",
-                     "--stamps", "arrival", "--loss", "0.1:2", "--jitter", "lognormal:median=5:p99=40",
-                     "--noise-mrad", "1", "--seed", "4")
+    again = run_json(
+        capsys,
+        "--input",
+        str(path),
+        "--methods",
+        "linear",
+        "--condition",
+        "leader-usb",
+        "--stamps",
+        "arrival",
+        "--loss",
+        "0.1:2",
+        "--jitter",
+        "lognormal:median=5:p99=40",
+        "--noise-mrad",
+        "1",
+        "--seed",
+        "4",
+    )
     assert again["results"]["linear"]["mav"] == linear["mav"]  # deterministic under a seed
 
 
 def test_pose_condition_runs_the_fk_pose_stream_through_ik(tmp_path, capsys):
     path = joint_file(tmp_path, load_robot("franka"), episodes=1, seconds=2.0)
-    out = run_json(capsys, "--input", str(path), "--robot", "franka", "--methods", "linear",
-                   "--condition", "phone-wifi", "--noise-mm", "0.5")
+    out = run_json(
+        capsys,
+        "--input",
+        str(path),
+        "--robot",
+        "franka",
+        "--methods",
+        "linear",
+        "--condition",
+        "phone-wifi",
+        "--noise-mm",
+        "0.5",
+    )
     assert out["rate_in"] == 30 and out["condition"]["space"] == "pose"
     assert out["condition"]["noise_mm"] == 0.5 and out["condition"]["noise_deg"] == 0.3
     linear = out["results"]["linear"]

@@ -29,8 +29,20 @@ def test_no_argument_defaults() -> None:
 
 
 def test_presets_and_flags() -> None:
-    cfg = parse_config(["--config", str(REPO / "configs/record_franka.yaml"), "--dataset.num_episodes", "2",
-                        "--source.noise.drift_mm", "0.5", "--generator.mode", "precise", "--generator.predict", "false"])
+    cfg = parse_config(
+        [
+            "--config",
+            str(REPO / "configs/record_franka.yaml"),
+            "--dataset.num_episodes",
+            "2",
+            "--source.noise.drift_mm",
+            "0.5",
+            "--generator.mode",
+            "precise",
+            "--generator.predict",
+            "false",
+        ]
+    )
     res = resolve(cfg, live_source=False)
     assert cfg.robot == "franka" and res.fps == 30 and res.cameras == ["front", "wrist"]
     assert cfg.dataset.num_episodes == 2 and cfg.source.noise.drift_mm == 0.5
@@ -47,7 +59,11 @@ def method_for(mode: str, predict: bool) -> str:
 
 def test_modes_map_to_methods() -> None:
     assert [method_for(m, True) for m in ("smooth", "fast", "precise", "rapid")] == [
-        "uttg-smooth", "uttg-fast", "uttg-precise+kf", "uttg-rapid+kf"]
+        "uttg-smooth",
+        "uttg-fast",
+        "uttg-precise+kf",
+        "uttg-rapid+kf",
+    ]
     assert method_for("rapid", False) == "uttg-rapid"
     assert method_for("smooth", False).startswith("uttg-rapid") and "+kf" not in method_for("fast", False)
     assert parse_method(method_for("smooth", False)) == PRESETS["uttg-smooth"].without_predictor()
@@ -64,8 +80,7 @@ def test_modes_map_to_methods() -> None:
 
 def test_record_writes_a_dataset_lerobot_loads(tmp_path, capsys) -> None:
     root = tmp_path / "aloha"
-    code = main(["--dataset.root", str(root), "--dataset.num_episodes", "2", "--dataset.episode_time_s", "2",
-                 *SMALL])
+    code = main(["--dataset.root", str(root), "--dataset.num_episodes", "2", "--dataset.episode_time_s", "2", *SMALL])
     assert code == 0
     assert str(root) in capsys.readouterr().out
     ds = _load(root)
@@ -104,8 +119,19 @@ def test_sigterm_discards_the_episode_and_finalizes(tmp_path) -> None:
 
 def test_franka_recording(tmp_path) -> None:
     root = tmp_path / "franka"
-    code = main(["--robot", "franka", "--dataset.root", str(root), "--dataset.num_episodes", "1",
-                 "--dataset.episode_time_s", "1.5", *SMALL])
+    code = main(
+        [
+            "--robot",
+            "franka",
+            "--dataset.root",
+            str(root),
+            "--dataset.num_episodes",
+            "1",
+            "--dataset.episode_time_s",
+            "1.5",
+            *SMALL,
+        ]
+    )
     assert code == 0
     ds = _load(root)
     assert ds.num_episodes == 1 and len(ds) == 45 and ds.fps == 30  # Franka default: 30 fps

@@ -21,9 +21,25 @@ BIN = Path(sys.executable).parent
 def test_two_sigints_10ms_apart_end_with_the_summary(tmp_path) -> None:
     root = tmp_path / "sigint"
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl"}
-    proc = subprocess.Popen([str(BIN / "uttg-record"), "--dataset.root", str(root), "--dataset.num_episodes", "50",
-                             "--dataset.episode_time_s", "1", "--dataset.fps", "10", *SMALL],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+    proc = subprocess.Popen(
+        [
+            str(BIN / "uttg-record"),
+            "--dataset.root",
+            str(root),
+            "--dataset.num_episodes",
+            "50",
+            "--dataset.episode_time_s",
+            "1",
+            "--dataset.fps",
+            "10",
+            *SMALL,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
     lines: list[str] = []
     saved = threading.Event()
 
@@ -61,8 +77,21 @@ def _free_udp_port() -> int:
 
 def test_episodes_without_input_are_not_saved_by_default(tmp_path, capsys) -> None:
     root = tmp_path / "empty"
-    args = ["--source.type", "pose_stream", "--source.port", str(_free_udp_port()), "--dataset.num_episodes", "1",
-            "--dataset.episode_time_s", "0.6", "--dataset.fps", "10", "--sim.cameras", "[]", *SMALL]
+    args = [
+        "--source.type",
+        "pose_stream",
+        "--source.port",
+        str(_free_udp_port()),
+        "--dataset.num_episodes",
+        "1",
+        "--dataset.episode_time_s",
+        "0.6",
+        "--dataset.fps",
+        "10",
+        "--sim.cameras",
+        "[]",
+        *SMALL,
+    ]
     code = main(["--dataset.root", str(root), *args])
     out = capsys.readouterr().out
     assert code == 0

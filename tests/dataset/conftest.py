@@ -15,8 +15,18 @@ NAMES = tuple(f"j{i}" for i in range(14))
 def make_spec(root, cameras=("top",), fps: int = 20, **kwargs):
     from uttg_collect.dataset.writer import DatasetSpec
 
-    return DatasetSpec(repo_id="local/test_ds", root=root, fps=fps, robot_type="aloha", action_names=NAMES,
-                       cameras=tuple(cameras), height=48, width=64, task="test task", **kwargs)
+    return DatasetSpec(
+        repo_id="local/test_ds",
+        root=root,
+        fps=fps,
+        robot_type="aloha",
+        action_names=NAMES,
+        cameras=tuple(cameras),
+        height=48,
+        width=64,
+        task="test task",
+        **kwargs,
+    )
 
 
 def add_episode(recorder, frames: int = 12, value: float = 0.0, save: bool = True) -> int | None:

@@ -12,9 +12,19 @@ from uttg_collect.dataset.episode_store import episode_paths, load_episode_recor
 
 
 def _meta() -> EpisodeMeta:
-    return EpisodeMeta(task="t", robot="aloha", env="aloha_transfer_cube", mode="smooth", predict=True,
-                       method="uttg-smooth", clock="sim", rates={"output_hz": 200.0}, scene={"seed": 3},
-                       outcome={"success": True}, extra={"added_later": 1})
+    return EpisodeMeta(
+        task="t",
+        robot="aloha",
+        env="aloha_transfer_cube",
+        mode="smooth",
+        predict=True,
+        method="uttg-smooth",
+        clock="sim",
+        rates={"output_hz": 200.0},
+        scene={"seed": 3},
+        outcome={"success": True},
+        extra={"added_later": 1},
+    )
 
 
 def test_round_trip_through_json_keeps_every_key():

@@ -14,16 +14,38 @@ from tests.dataset.conftest import load
 from uttg_collect.dataset.episode_store import read_commit
 from uttg_collect.dataset.recovery import repair
 
-ARGS = ["--dataset.episode_time_s", "1.5", "--dataset.fps", "10", "--sim.width", "64", "--sim.height", "48",
-        "--progress", "false", "--dataset.repo_id", "local/test_ds"]
+ARGS = [
+    "--dataset.episode_time_s",
+    "1.5",
+    "--dataset.fps",
+    "10",
+    "--sim.width",
+    "64",
+    "--sim.height",
+    "48",
+    "--progress",
+    "false",
+    "--dataset.repo_id",
+    "local/test_ds",
+]
 
 
 @pytest.mark.parametrize("clock", ["sim", "wall"])  # wall: the dataset is written by the recorder process
 def test_sigkill_mid_recording_then_load_and_resume(tmp_path, clock: str) -> None:
     root = tmp_path / "ds"
     env = {**os.environ, "HF_HUB_OFFLINE": "1"}
-    cmd = [sys.executable, "-m", "uttg_collect.cli.record", "--dataset.root", str(root),
-           "--dataset.num_episodes", "50", "--clock", clock, *ARGS]
+    cmd = [
+        sys.executable,
+        "-m",
+        "uttg_collect.cli.record",
+        "--dataset.root",
+        str(root),
+        "--dataset.num_episodes",
+        "50",
+        "--clock",
+        clock,
+        *ARGS,
+    ]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 180
@@ -50,8 +72,9 @@ def test_sigkill_mid_recording_then_load_and_resume(tmp_path, clock: str) -> Non
 
     from uttg_collect.cli.record import main
 
-    code = main(["--resume", "true", "--dataset.root", str(root), "--dataset.num_episodes", "1", "--clock", clock,
-                 *ARGS])
+    code = main(
+        ["--resume", "true", "--dataset.root", str(root), "--dataset.num_episodes", "1", "--clock", clock, *ARGS]
+    )
     assert code == 0
     ds = load(root)
     assert ds.num_episodes == committed + 1

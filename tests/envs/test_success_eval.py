@@ -122,8 +122,7 @@ def test_uttg_method_through_the_real_follower_factory_solves_the_task_within_li
     from uttg_collect.trajectory.generator import OnlineGenerator
     from uttg_collect.trajectory.grouped import GroupedFollower
 
-    bench = SuccessBenchmark("aloha_transfer_cube", load_recordings(recording), ["uttg-smooth"], 200.0,
-                             progress=False)
+    bench = SuccessBenchmark("aloha_transfer_cube", load_recordings(recording), ["uttg-smooth"], 200.0, progress=False)
     real_factory = bench.factory
     followers, sent = [], []
 
@@ -168,9 +167,26 @@ def test_uttg_method_through_the_real_follower_factory_solves_the_task_within_li
 def test_cli_success_with_a_uttg_method(recording, tmp_path):
     """``uttg-evaluate success --methods uttg-fast`` end to end (the CLI's own factory): episode 3 succeeds."""
     out = tmp_path / "fast.json"
-    code = evaluate_main(["success", "--input", str(recording), "--task", "aloha_transfer_cube", "--rate-in", "10",
-                          "--rate-out", "200", "--methods", "uttg-fast", "--episodes", "3", "--json", str(out),
-                          "--no-progress"])
+    code = evaluate_main(
+        [
+            "success",
+            "--input",
+            str(recording),
+            "--task",
+            "aloha_transfer_cube",
+            "--rate-in",
+            "10",
+            "--rate-out",
+            "200",
+            "--methods",
+            "uttg-fast",
+            "--episodes",
+            "3",
+            "--json",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert code == 0
     fast = json.loads(out.read_text())["results"]["uttg-fast"]
     assert (fast["successes"], fast["episodes"], fast["success_rate"]) == (1, 1, 1.0)

@@ -22,10 +22,31 @@ def test_bench_writes_table_curves_and_pngs(tmp_path):
     readme.write_text("before\n<!-- bench:pareto:start -->\nold\n<!-- bench:pareto:end -->\nafter\n")
     out = tmp_path / "out.json"
     methods = "linear,oneeuro:min_cutoff=1:beta=16,oneeuro:min_cutoff=1:beta=64"
-    subprocess.run([sys.executable, str(SCRIPT), "--input", str(data), "--cases", "clean@25,leader-usb@25+80ms",
-                    "--methods", methods, "--frontier-delays", "0,1", "--frontier-betas", "1e6",
-                    "--png-dir", str(tmp_path), "--json", str(out), "--readme", str(readme)],
-                   check=True, capture_output=True, timeout=300)
+    subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPT),
+            "--input",
+            str(data),
+            "--cases",
+            "clean@25,leader-usb@25+80ms",
+            "--methods",
+            methods,
+            "--frontier-delays",
+            "0,1",
+            "--frontier-betas",
+            "1e6",
+            "--png-dir",
+            str(tmp_path),
+            "--json",
+            str(out),
+            "--readme",
+            str(readme),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     result = json.loads(out.read_text())
     assert set(result) == {"clean@25", "leader-usb@25+80ms"}
     delayed = result["leader-usb@25+80ms"]

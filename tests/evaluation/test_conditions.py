@@ -64,8 +64,15 @@ def test_noise_free_joint_condition_is_the_resampled_recording():
 
 def test_arrival_stamps_are_scored_at_the_true_instants():
     eps = episodes(n=1)
-    cond = resolve_condition("leader-usb", stamps="arrival", delay_s=0.08, jitter=Jitter("uniform", width_s=0.004),
-                             loss=0.05, loss_burst=2.0, seed=3)
+    cond = resolve_condition(
+        "leader-usb",
+        stamps="arrival",
+        delay_s=0.08,
+        jitter=Jitter("uniform", width_s=0.004),
+        loss=0.05,
+        loss_burst=2.0,
+        seed=3,
+    )
     inputs, truths = joint_condition_inputs(eps, cond, 25.0, np.arange(3))
     stream, (tau, truth) = inputs[0], truths[0]
     assert np.allclose(tau, np.arange(len(tau)) / 25.0)  # every sent sample, lost or not, at its true instant

@@ -19,8 +19,11 @@ ALOHA_URDF = Path(__file__).resolve().parents[2] / "uttg_collect" / "robots" / "
 
 CASES = {
     "panda": (ERD / "panda_description/urdf/panda.urdf", ["hand=panda_hand"], ["panda_finger_joint1"]),
-    "aloha2": (ALOHA_URDF, ["left=vx300s_left/gripper_link", "right=vx300s_right/gripper_link"],
-               ["left=vx300s_left/left_finger", "right=vx300s_right/left_finger"]),
+    "aloha2": (
+        ALOHA_URDF,
+        ["left=vx300s_left/gripper_link", "right=vx300s_right/gripper_link"],
+        ["left=vx300s_left/left_finger", "right=vx300s_right/left_finger"],
+    ),
     "ur5": (ERD / "ur_description/urdf/ur5_robot.urdf", ["tool0"], []),
     "so100": (ERD / "so_arm_description/urdf/so100.urdf", [], ["gripper"]),  # default EE: deepest arm link
 }
@@ -45,8 +48,9 @@ def test_generate_then_load_and_show(name: str, tmp_path: Path, capsys) -> None:
     lim = robot.joint_limits(apply_factors=False)
     assert lim.lower == pytest.approx([j.lower for j in info.joints])
     assert lim.velocity == pytest.approx([j.velocity for j in info.joints])
-    assert robot.action_dim == len(info.joints) - sum(len(g.joints) for g in robot.grippers) - len(robot.passive) \
-        + len(robot.grippers)
+    assert robot.action_dim == len(info.joints) - sum(len(g.joints) for g in robot.grippers) - len(robot.passive) + len(
+        robot.grippers
+    )
     home_q = robot.home_joints
     assert np.all(home_q >= lim.lower) and np.all(home_q <= lim.upper)
 

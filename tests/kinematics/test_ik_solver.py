@@ -127,8 +127,9 @@ def test_singular_start_and_target_are_continuous(aloha: RobotConfig, aloha_ik: 
         np.eye(3),  # wrong shape
     ],
 )
-def test_invalid_poses_are_rejected_without_changing_state(bad: np.ndarray, franka: RobotConfig,
-                                                           franka_ik: PoseIK) -> None:
+def test_invalid_poses_are_rejected_without_changing_state(
+    bad: np.ndarray, franka: RobotConfig, franka_ik: PoseIK
+) -> None:
     target = franka_ik.forward(franka.home_action)[0]
     target[:3, 3] += 0.05
     franka_ik.solve(target)

@@ -11,7 +11,12 @@ from uttg_collect.kinematics.robot_defaults import RobotDefaults, load_robot_def
 def test_packaged_robots_carry_their_defaults():
     aloha, franka = load_robot_defaults("aloha"), load_robot_defaults("franka")
     assert (aloha.env, aloha.fps, aloha.cameras, aloha.width, aloha.height) == (
-        "aloha_transfer_cube", 50, ("top",), 640, 480)
+        "aloha_transfer_cube",
+        50,
+        ("top",),
+        640,
+        480,
+    )
     assert (franka.env, franka.fps, franka.cameras) == ("franka_pick_cube", 30, ("front", "wrist"))
     assert aloha.task and franka.task and aloha.episode_time_s > 0
 
@@ -22,8 +27,9 @@ def test_unknown_key_is_refused_naming_it_and_the_allowed_ones():
     assert "episode_time_s" in str(err.value)
 
 
-@pytest.mark.parametrize("raw", [{"fps": 0}, {"width": 1.5}, {"cameras": "top"}, {"episode_time_s": -1},
-                                 {"task": 3}, []])
+@pytest.mark.parametrize(
+    "raw", [{"fps": 0}, {"width": 1.5}, {"cameras": "top"}, {"episode_time_s": -1}, {"task": 3}, []]
+)
 def test_bad_values_are_refused(raw):
     with pytest.raises(RobotConfigError, match="defaults"):
         parse_defaults(raw, "robot.yaml")
@@ -40,7 +46,6 @@ def test_a_robot_file_with_a_bad_block_does_not_load(tmp_path):
 
     text = find_robot_file("franka").read_text()
     bad = tmp_path / "franka.yaml"
-    bad.write_text(text.replace("  fps: 30", "  fps: 30\n  colour: red").replace(
-        "package://", "package://"))
+    bad.write_text(text.replace("  fps: 30", "  fps: 30\n  colour: red").replace("package://", "package://"))
     with pytest.raises(RobotConfigError, match="defaults.colour"):
         load_robot(bad)

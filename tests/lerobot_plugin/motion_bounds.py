@@ -24,8 +24,9 @@ REL = 1e-6
 ABS = 1e-9
 
 
-def worst_ratios(times: np.ndarray, commands: np.ndarray, limits: JointLimits,
-                 skip_acceleration: Sequence[int] = ()) -> tuple[float, float]:
+def worst_ratios(
+    times: np.ndarray, commands: np.ndarray, limits: JointLimits, skip_acceleration: Sequence[int] = ()
+) -> tuple[float, float]:
     """Largest finite-difference velocity and acceleration as fractions of the limits (1.0 = at the limit)."""
     t = np.asarray(times, dtype=float)
     q = np.asarray(commands, dtype=float)
@@ -39,8 +40,9 @@ def worst_ratios(times: np.ndarray, commands: np.ndarray, limits: JointLimits,
     return float(v_ratio.max()), float(a_ratio.max())
 
 
-def assert_within_limits(times: np.ndarray, commands: np.ndarray, limits: JointLimits,
-                         skip_acceleration: Sequence[int] = ()) -> tuple[float, float]:
+def assert_within_limits(
+    times: np.ndarray, commands: np.ndarray, limits: JointLimits, skip_acceleration: Sequence[int] = ()
+) -> tuple[float, float]:
     """Fail on any finite difference beyond the velocity or acceleration limit (see module docstring)."""
     t = np.asarray(times, dtype=float)
     q = np.asarray(commands, dtype=float)
@@ -48,16 +50,20 @@ def assert_within_limits(times: np.ndarray, commands: np.ndarray, limits: JointL
     step = np.abs(np.diff(q, axis=0))
     v_bound = limits.velocity * h * (1 + REL) + ABS
     bad = np.argwhere(step > v_bound)
-    assert len(bad) == 0, (f"velocity beyond the limit at sample {bad[0][0]}, joint {bad[0][1]}: "
-                           f"{step[tuple(bad[0])]:.6g} rad in {h[bad[0][0], 0]:.6g} s")
+    assert len(bad) == 0, (
+        f"velocity beyond the limit at sample {bad[0][0]}, joint {bad[0][1]}: "
+        f"{step[tuple(bad[0])]:.6g} rad in {h[bad[0][0], 0]:.6g} s"
+    )
     slope = np.diff(q, axis=0) / h
     second = np.abs(2.0 * np.diff(slope, axis=0) / (h[1:] + h[:-1]))
     a_bound = limits.acceleration * (1 + REL) + 2 * ABS / (h[1:] * (h[1:] + h[:-1]))
     over = second > a_bound
     over[:, list(skip_acceleration)] = False
     bad = np.argwhere(over)
-    assert len(bad) == 0, (f"acceleration beyond the limit at sample {bad[0][0] + 1}, joint {bad[0][1]}: "
-                           f"{second[tuple(bad[0])]:.6g} rad/s^2")
+    assert len(bad) == 0, (
+        f"acceleration beyond the limit at sample {bad[0][0] + 1}, joint {bad[0][1]}: "
+        f"{second[tuple(bad[0])]:.6g} rad/s^2"
+    )
     return worst_ratios(t, q, limits, skip_acceleration)
 
 

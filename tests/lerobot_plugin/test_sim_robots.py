@@ -24,8 +24,10 @@ ROBOTS = [(UttgSimAloha, UttgSimAlohaConfig, 14, "top"), (UttgSimFranka, UttgSim
 
 @pytest.mark.parametrize(("robot_cls", "config_cls", "joints", "camera"), ROBOTS)
 def test_features_cameras_and_stepping(robot_cls, config_cls, joints, camera, registry, tmp_path):
-    cameras = {camera: UttgMujocoCameraConfig(width=32, height=24), "small": UttgMujocoCameraConfig(
-        camera_name=camera, width=16, height=12)}
+    cameras = {
+        camera: UttgMujocoCameraConfig(width=32, height=24),
+        "small": UttgMujocoCameraConfig(camera_name=camera, width=16, height=12),
+    }
     robot = robot_cls(config_cls(cameras=cameras, fps=25, rate_out=200, calibration_dir=tmp_path), registry=registry)
     obs_features = robot.observation_features  # before connect, as lerobot-record needs
     joint_keys = [k for k, v in obs_features.items() if v is float]
@@ -79,8 +81,14 @@ def test_bad_actions_and_cameras_are_refused(aloha_robot, tmp_path, registry):
     from lerobot.cameras.opencv.configuration_opencv import OpenCVCameraConfig
 
     with pytest.raises(PluginConfigError, match="uttg_mujoco"):
-        UttgSimAloha(UttgSimAlohaConfig(id="other", cameras={"top": OpenCVCameraConfig(index_or_path=0, width=64,
-                                        height=48, fps=30)}, calibration_dir=tmp_path), registry=registry)
+        UttgSimAloha(
+            UttgSimAlohaConfig(
+                id="other",
+                cameras={"top": OpenCVCameraConfig(index_or_path=0, width=64, height=48, fps=30)},
+                calibration_dir=tmp_path,
+            ),
+            registry=registry,
+        )
 
 
 def test_dot_pos_keys_are_accepted_and_replay_reproduces_the_recording(registry, tmp_path):
@@ -104,8 +112,9 @@ def test_dot_pos_keys_are_accepted_and_replay_reproduces_the_recording(registry,
     second = UttgSimAloha(config, registry=registry)  # a new process would do the same: connect() resets
     second.connect()
     assert second.snapshot().scene == scene
-    replayed = run(second, [{f"{k}.pos": torch.tensor(v) for k, v in zip(second.action_keys, a, strict=True)}
-                            for a in wave])
+    replayed = run(
+        second, [{f"{k}.pos": torch.tensor(v) for k, v in zip(second.action_keys, a, strict=True)} for a in wave]
+    )
     second.disconnect()
     np.testing.assert_array_equal(replayed, recorded)
 
@@ -135,8 +144,9 @@ def test_rendering_ahead_gives_the_synchronous_observations(registry, tmp_path, 
     from uttg_collect.lerobot_plugin.registry import SimRobotRegistry
 
     def make(render_ahead, reg):
-        config = UttgSimAlohaConfig(cameras={"top": UttgMujocoCameraConfig(width=64, height=48)}, seed=3,
-                                    calibration_dir=tmp_path)
+        config = UttgSimAlohaConfig(
+            cameras={"top": UttgMujocoCameraConfig(width=64, height=48)}, seed=3, calibration_dir=tmp_path
+        )
         robot = UttgSimAloha(config, registry=reg)
         robot.render_ahead = render_ahead
         robot.connect()

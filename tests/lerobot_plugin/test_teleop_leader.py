@@ -19,14 +19,24 @@ from uttg_collect.lerobot_plugin.errors import KeyMismatchError
 from uttg_collect.lerobot_plugin.inner_choices import InnerLeaderSourceConfig
 from uttg_collect.settings import GeneratorSettings
 
-SO101_KEYS = ["shoulder_pan.pos", "shoulder_lift.pos", "elbow_flex.pos", "wrist_flex.pos", "wrist_roll.pos",
-              "gripper.pos"]
+SO101_KEYS = [
+    "shoulder_pan.pos",
+    "shoulder_lift.pos",
+    "elbow_flex.pos",
+    "wrist_flex.pos",
+    "wrist_roll.pos",
+    "gripper.pos",
+]
 
 
 def _teleop(tmp_path, registry, rest: dict[str, float], **leader) -> Uttg:
     inner = PluginTestLeaderConfig(rest=rest, calibration_dir=tmp_path / "leader", **leader)
-    config = UttgConfig(source=InnerLeaderSourceConfig(teleop=inner, rate_hz=50.0), robot_model="aloha",
-                        calibration_dir=tmp_path / "uttg", generator=GeneratorSettings(watchdog_s=0.3))
+    config = UttgConfig(
+        source=InnerLeaderSourceConfig(teleop=inner, rate_hz=50.0),
+        robot_model="aloha",
+        calibration_dir=tmp_path / "uttg",
+        generator=GeneratorSettings(watchdog_s=0.3),
+    )
     return Uttg(config, registry=registry)
 
 
@@ -88,8 +98,10 @@ def test_commands_follow_the_inner_teleoperator_keyed_like_the_robot(tmp_path, r
         teleop.disconnect()
     assert not teleop.is_connected
     base = np.array(list(rest.values()))
-    errors = [np.max(np.abs(now - base - 0.05 * math.sin(2 * math.pi * (t_leader - lag))))
-              for lag in np.linspace(0.0, 0.3, 61)]
+    errors = [
+        np.max(np.abs(now - base - 0.05 * math.sin(2 * math.pi * (t_leader - lag))))
+        for lag in np.linspace(0.0, 0.3, 61)
+    ]
     assert np.all(np.isfinite(values))
     assert min(errors) < 0.01  # where the leader was a moment ago (the pipeline's latency, < 0.3 s)
     assert np.ptp(values[:, 0]) > 0.05  # it moved
@@ -133,17 +145,29 @@ class _Cli:
 
 
 def test_cli_nests_a_lerobot_teleoperator_inside_uttg():
-    cfg = draccus.parse(_Cli, args=["--teleop.type=uttg", "--teleop.source.type=leader",
-                                    "--teleop.source.teleop.type=uttg_plugin_test_leader",
-                                    "--teleop.source.teleop.velocity=0.5", "--teleop.generator.mode=precise",
-                                    "--teleop.generator.rate_out=500"])
+    cfg = draccus.parse(
+        _Cli,
+        args=[
+            "--teleop.type=uttg",
+            "--teleop.source.type=leader",
+            "--teleop.source.teleop.type=uttg_plugin_test_leader",
+            "--teleop.source.teleop.velocity=0.5",
+            "--teleop.generator.mode=precise",
+            "--teleop.generator.rate_out=500",
+        ],
+    )
     assert isinstance(cfg.teleop, UttgConfig)
-    assert cfg.teleop.source.type == "leader" and cfg.teleop.generator.mode == "precise" and cfg.teleop.generator.rate_out == 500
+    assert (
+        cfg.teleop.source.type == "leader"
+        and cfg.teleop.generator.mode == "precise"
+        and cfg.teleop.generator.rate_out == 500
+    )
     assert isinstance(cfg.teleop.source.teleop, PluginTestLeaderConfig) and cfg.teleop.source.teleop.velocity == 0.5
 
 
-@pytest.mark.parametrize("args", [["--teleop.source.type=bogus"],
-                                  ["--teleop.source.type=leader", "--teleop.source.teleop.type=uttg"]])
+@pytest.mark.parametrize(
+    "args", [["--teleop.source.type=bogus"], ["--teleop.source.type=leader", "--teleop.source.teleop.type=uttg"]]
+)
 def test_cli_unknown_inner_source_lists_the_valid_ones(args, capsys):
     with pytest.raises(SystemExit):
         draccus.parse(_Cli, args=["--teleop.type=uttg", *args])
@@ -157,11 +181,20 @@ def test_cli_unknown_inner_source_lists_the_valid_ones(args, capsys):
 
 def test_degree_units_convert_the_leader_in_and_the_command_out(tmp_path, registry, aloha_model):
     scale = np.where(np.isin(np.arange(14), aloha_model.gripper_indices), 100.0, 180.0 / math.pi)
-    rest = {f"{n}.pos": float(v * s) for n, v, s in zip(aloha_model.action_names, aloha_model.home_action, scale,
-                                                          strict=True)}
+    rest = {
+        f"{n}.pos": float(v * s)
+        for n, v, s in zip(aloha_model.action_names, aloha_model.home_action, scale, strict=True)
+    }
     inner = PluginTestLeaderConfig(rest=rest, calibration_dir=tmp_path / "leader")
-    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=inner), robot_model="aloha", units="degrees",
-                             calibration_dir=tmp_path / "uttg"), registry=registry)
+    teleop = Uttg(
+        UttgConfig(
+            source=InnerLeaderSourceConfig(teleop=inner),
+            robot_model="aloha",
+            units="degrees",
+            calibration_dir=tmp_path / "uttg",
+        ),
+        registry=registry,
+    )
     teleop.connect()
     try:
         time.sleep(0.3)

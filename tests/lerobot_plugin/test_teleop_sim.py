@@ -39,16 +39,23 @@ def _loop(robot, teleop, frames: int) -> np.ndarray:
     return np.array(actions)
 
 
-def _scripted_session(tmp_path, frames: int, robot_cls=UttgSimAloha, config_cls=UttgSimAlohaConfig,
-                      method: str | None = None, ticks: list | None = None,
-                      counters: dict | None = None) -> np.ndarray:
+def _scripted_session(
+    tmp_path,
+    frames: int,
+    robot_cls=UttgSimAloha,
+    config_cls=UttgSimAlohaConfig,
+    method: str | None = None,
+    ticks: list | None = None,
+    counters: dict | None = None,
+) -> np.ndarray:
     """``frames`` LeRobot loop iterations; ``ticks`` (if given) receives every (time, command) of the servo,
     ``counters`` the pipeline's counters at the end."""
     registry = SimRobotRegistry()
     robot = robot_cls(config_cls(cameras={}, calibration_dir=tmp_path), registry=registry)
-    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path,
-                             generator=GeneratorSettings(method=method)),
-                  registry=registry)
+    teleop = Uttg(
+        UttgConfig(source=ScriptedSourceConfig(), calibration_dir=tmp_path, generator=GeneratorSettings(method=method)),
+        registry=registry,
+    )
     assert list(teleop.action_features) == list(robot.action_features)
     teleop.connect()  # LeRobot connects the teleoperator first
     if ticks is not None:  # the sim clock runs inside get_action(): nothing has ticked yet
@@ -122,8 +129,9 @@ def test_scripted_operator_drives_the_franka(tmp_path):
 
 
 def test_scripted_source_without_a_sim_robot_is_refused(tmp_path, registry):
-    teleop = Uttg(UttgConfig(source=ScriptedSourceConfig(), sim_robot_id="arm1", calibration_dir=tmp_path),
-                  registry=registry)
+    teleop = Uttg(
+        UttgConfig(source=ScriptedSourceConfig(), sim_robot_id="arm1", calibration_dir=tmp_path), registry=registry
+    )
     with pytest.raises(SimRobotNotFoundError, match="arm1") as err:
         teleop.connect()
     assert "uttg_sim_aloha" in str(err.value)
@@ -171,8 +179,7 @@ def test_source_crash_on_the_sim_clock_decelerates_to_rest(aloha_robot, registry
 def test_leader_on_the_wall_clock_drives_a_linked_sim_robot(aloha_robot, registry, tmp_path, aloha_model):
     rest = {f"{n}.pos": float(v) for n, v in zip(aloha_model.action_names, aloha_robot.home_action, strict=True)}
     inner = PluginTestLeaderConfig(rest=rest, velocity=0.2, calibration_dir=tmp_path)
-    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=inner), calibration_dir=tmp_path),
-                  registry=registry)
+    teleop = Uttg(UttgConfig(source=InnerLeaderSourceConfig(teleop=inner), calibration_dir=tmp_path), registry=registry)
     teleop.connect()
     try:
         assert teleop._session.clock.kind == "wall"

@@ -12,8 +12,16 @@ class WaveSource(Source):
     name = "wave"
     kind = "joints"
 
-    def __init__(self, home: np.ndarray, rate_hz: float = 25.0, duration_s: float = 1.0, amplitude: float = 0.1,
-                 gap: tuple[float, float] | None = None, fail_at: float | None = None, live: bool = False) -> None:
+    def __init__(
+        self,
+        home: np.ndarray,
+        rate_hz: float = 25.0,
+        duration_s: float = 1.0,
+        amplitude: float = 0.1,
+        gap: tuple[float, float] | None = None,
+        fail_at: float | None = None,
+        live: bool = False,
+    ) -> None:
         super().__init__()
         self.home, self.rate, self.duration, self.amplitude = np.asarray(home, float), rate_hz, duration_s, amplitude
         self.gap, self.fail_at, self.live = gap, fail_at, live

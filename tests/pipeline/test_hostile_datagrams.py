@@ -51,11 +51,23 @@ class HostileSender:
         self.sequencing_since_valid = 0
         self.sent = 0
         self.kinds = {
-            "garbage": self._garbage, "truncated": self._truncated, "oversize": self._oversize, "nan": self._nan,
-            "infinity": self._infinity, "huge_int": self._huge_int, "far": self._far, "beyond_reach": self._beyond,
-            "huge_quaternion": self._huge_quaternion, "scaled_matrix": self._scaled_matrix,
-            "bad_gripper": self._bad_gripper, "seq_overflow": self._seq_overflow, "t_overflow": self._t_overflow,
-            "deep": self._deep, "bools": self._bools, "replay": self._replay, "seq_jump": self._seq_jump,
+            "garbage": self._garbage,
+            "truncated": self._truncated,
+            "oversize": self._oversize,
+            "nan": self._nan,
+            "infinity": self._infinity,
+            "huge_int": self._huge_int,
+            "far": self._far,
+            "beyond_reach": self._beyond,
+            "huge_quaternion": self._huge_quaternion,
+            "scaled_matrix": self._scaled_matrix,
+            "bad_gripper": self._bad_gripper,
+            "seq_overflow": self._seq_overflow,
+            "t_overflow": self._t_overflow,
+            "deep": self._deep,
+            "bools": self._bools,
+            "replay": self._replay,
+            "seq_jump": self._seq_jump,
             "t_jump": self._t_jump,
         }
 
@@ -144,8 +156,9 @@ class HostileSender:
         return self.recent[int(self.rng.integers(len(self.recent)))], "replayed"
 
     def _seq_jump(self) -> tuple[bytes, str]:
-        return self._message(seq=int(self.rng.choice([2**62, 2**63 - 1, -(2**62)])) + int(self.rng.integers(1000))), \
-            "implausible_seq"
+        return self._message(
+            seq=int(self.rng.choice([2**62, 2**63 - 1, -(2**62)])) + int(self.rng.integers(1000))
+        ), "implausible_seq"
 
     def _t_jump(self) -> tuple[bytes, str]:
         return self._message(t=self.now() + float(self.rng.choice([1e6, -1e6, 1e9, -50.0, 30.0]))), "implausible_time"
@@ -222,9 +235,23 @@ def _soak_receiver(n: int, seed: int) -> None:
     mapper = ClockMapper()
     mapped = np.array([mapper.map(s.t, s.t_arrival) for s in samples])
     assert np.all(np.diff(mapped) > 0)  # stamps the follower accepts
-    assert set(sender.expected) == {"accepted", *(f"dropped_{k}" for k in (  # the mix really mixed
-        "malformed", "oversize", "non_finite", "out_of_workspace", "bad_rotation", "bad_gripper", "implausible_seq",
-        "implausible_time", "replayed"))}
+    assert set(sender.expected) == {
+        "accepted",
+        *(
+            f"dropped_{k}"
+            for k in (  # the mix really mixed
+                "malformed",
+                "oversize",
+                "non_finite",
+                "out_of_workspace",
+                "bad_rotation",
+                "bad_gripper",
+                "implausible_seq",
+                "implausible_time",
+                "replayed",
+            )
+        ),
+    }
 
 
 def test_hostile_datagram_soak_over_udp() -> None:
@@ -233,8 +260,9 @@ def test_hostile_datagram_soak_over_udp() -> None:
     assert time.perf_counter() - t0 < 30.0
 
 
-def _flood_process(address: tuple[str, int], seed: int, max_datagram: int, n: int, valid_period: float,
-                   received, sent, results) -> None:
+def _flood_process(
+    address: tuple[str, int], seed: int, max_datagram: int, n: int, valid_period: float, received, sent, results
+) -> None:
     """The sender of the live soak, in its own process as a headset's would be: the recording's GIL-heavy
     moments (episode reset, garbage-collector freeze) must not delay datagrams it has already stamped."""
     sender = HostileSender(address, seed, max_datagram)
@@ -281,15 +309,17 @@ def test_hostile_datagram_soak_100k_against_a_live_recording() -> None:
 
     def supervise() -> None:
         """Mirror the receiver's count for the sender's flow control; end the episode when all arrived."""
-        flood = ctx.Process(target=_flood_process, args=(source.address, 1, source.max_datagram, n, valid_period,
-                                                         received, sent, results), daemon=True)
+        flood = ctx.Process(
+            target=_flood_process,
+            args=(source.address, 1, source.max_datagram, n, valid_period, received, sent, results),
+            daemon=True,
+        )
         flood.start()
         try:
             while flood.is_alive() or source.stats["received"] < sent.value:
                 received.value = source.stats["received"]
                 time.sleep(0.0005)
-                if not flood.is_alive() and time.monotonic() > outcome.setdefault("drain_until",
-                                                                                  time.monotonic() + 10):
+                if not flood.is_alive() and time.monotonic() > outcome.setdefault("drain_until", time.monotonic() + 10):
                     break
             received.value = source.stats["received"]
             outcome["ledger"] = results.get(timeout=30)

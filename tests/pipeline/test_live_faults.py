@@ -50,8 +50,13 @@ def test_underruns_are_stored_with_the_episode() -> None:
     rig.open_source(clock.now)
     try:
         planner = rig.planner_process()
-        timer = threading.Timer(0.5, lambda: (os.kill(planner.pid, signal.SIGSTOP), threading.Timer(
-            0.15, os.kill, args=(planner.pid, signal.SIGCONT)).start()))
+        timer = threading.Timer(
+            0.5,
+            lambda: (
+                os.kill(planner.pid, signal.SIGSTOP),
+                threading.Timer(0.15, os.kill, args=(planner.pid, signal.SIGCONT)).start(),
+            ),
+        )
         timer.start()
         result = run_episode(rig, EpisodeSpec(0, 0, 1.2), None, clock=clock)
         meta = episode_meta(rig, result, "task", {})

@@ -149,8 +149,9 @@ def test_live_recording_through_the_recorder_process(tmp_path) -> None:
     clock = WallClock()
     rig = Rig(RigConfig(robot="aloha", cameras=("top",), width=64, height=48, fps=20), WaveSource(HOME))
     rig.open_source(clock.now)
-    spec = DatasetSpec("local/live", tmp_path / "ds", 20, "aloha", tuple(rig.robot.action_names), ("top",), 48, 64,
-                       "live task")
+    spec = DatasetSpec(
+        "local/live", tmp_path / "ds", 20, "aloha", tuple(rig.robot.action_names), ("top",), 48, 64, "live task"
+    )
     recorder = RecorderProcess(rig.env_name, rig.cameras, rig.render_config, spec, nq=rig.env.model.nq)
     try:
         result = run_episode(rig, EpisodeSpec(0, 0, 1.0), recorder, clock=clock)

@@ -33,8 +33,15 @@ def aloha_home():
 
 def test_frames_follow_the_dataset_fps_not_the_io_rates(aloha_home) -> None:
     source = WaveSource(aloha_home, rate_hz=25.0, duration_s=5.0)
-    rig = _rig(source, robot="aloha", fps=30, generator=GeneratorSettings(rate_out=200.0), cameras=("top",), width=64,
-               height=48)
+    rig = _rig(
+        source,
+        robot="aloha",
+        fps=30,
+        generator=GeneratorSettings(rate_out=200.0),
+        cameras=("top",),
+        width=64,
+        height=48,
+    )
     sink = ListSink()
     try:
         result = run_episode(rig, EpisodeSpec(0, 0, time_limit_s=1.0), sink)

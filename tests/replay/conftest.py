@@ -18,8 +18,22 @@ import uttg_collect.envs  # noqa: F401  (headless GL backend before MuJoCo loads
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
-COMMON = ["--dataset.episode_time_s", "2", "--sim.width", "64", "--sim.height", "48", "--dataset.vcodec", "h264",
-          "--progress", "false", "--log_level", "WARNING", "--dataset.repo_id", "local/replay_test"]
+COMMON = [
+    "--dataset.episode_time_s",
+    "2",
+    "--sim.width",
+    "64",
+    "--sim.height",
+    "48",
+    "--dataset.vcodec",
+    "h264",
+    "--progress",
+    "false",
+    "--log_level",
+    "WARNING",
+    "--dataset.repo_id",
+    "local/replay_test",
+]
 JERKY = 2
 
 
@@ -44,8 +58,25 @@ def recorded_dataset(tmp_path_factory) -> Path:
     _record(["--dataset.root", str(root), "--dataset.num_episodes", "2", *COMMON])
     demo = base / "demo.npz"
     _joint_demo(root, demo)
-    _record(["--dataset.root", str(root), "--resume", "true", "--dataset.num_episodes", "1", "--source.type", "replay",
-             "--source.path", str(demo), "--source.rate_hz", "5", "--generator.method", "zoh", *COMMON])
+    _record(
+        [
+            "--dataset.root",
+            str(root),
+            "--resume",
+            "true",
+            "--dataset.num_episodes",
+            "1",
+            "--source.type",
+            "replay",
+            "--source.path",
+            str(demo),
+            "--source.rate_hz",
+            "5",
+            "--generator.method",
+            "zoh",
+            *COMMON,
+        ]
+    )
     return root
 
 

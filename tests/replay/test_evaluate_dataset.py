@@ -86,8 +86,9 @@ def test_damaged_files_are_named_and_the_rest_is_evaluated(dataset_copy: Path, t
     assert code == 1  # some episode unreadable, report written anyway
     ep0, ep1, ep2 = (_episode(report, i) for i in range(3))
     assert not ep1["readable"] and any("episode 1: data/chunk-000/file-001.parquet" in p for p in ep1["problems"])
-    assert ep0["readable"] and any("episode 0: videos/observation.images.top/chunk-000/file-000.mp4" in p
-                                   for p in ep0["problems"])
+    assert ep0["readable"] and any(
+        "episode 0: videos/observation.images.top/chunk-000/file-000.mp4" in p for p in ep0["problems"]
+    )
     assert any("episode_000002.npz is unreadable" in p for p in ep2["problems"])
     assert ep2["action_jerk_rms"] > 0  # the LeRobot columns of episode 2 still evaluated
     assert any(r.startswith("unreadable") for r in report["flagged"]["1"])
@@ -102,8 +103,9 @@ def test_drop_flagged_works_around_an_unreadable_data_file(dataset_copy: Path, t
     (dataset_copy / "data" / "chunk-000" / "file-001.parquet").write_bytes(b"not a parquet file")
     out_root = tmp_path / "filtered"
     with caplog.at_level(logging.WARNING):
-        code, report = _evaluate(dataset_copy, tmp_path / "rep", "--keep-failed", "--skip-video-check",
-                                 "--drop-flagged", str(out_root))
+        code, report = _evaluate(
+            dataset_copy, tmp_path / "rep", "--keep-failed", "--skip-video-check", "--drop-flagged", str(out_root)
+        )
     assert code == 1 and "1" in report["flagged"]
     assert "copying from its metadata instead" in caplog.text  # LeRobot itself cannot open the damaged root
     copy = LeRobotDataset("local/filtered", root=out_root, video_backend="pyav")
@@ -127,8 +129,9 @@ def test_without_uttg_records_only_lerobot_columns_are_evaluated(dataset_copy: P
     assert any("jerk RMS outlier" in r for r in report["flagged"][str(JERKY)])
 
 
-def test_command_stream_is_regenerated_from_the_raw_input_when_absent(evaluated: tuple[Path, int, dict],
-                                                                       dataset_copy: Path, tmp_path: Path) -> None:
+def test_command_stream_is_regenerated_from_the_raw_input_when_absent(
+    evaluated: tuple[Path, int, dict], dataset_copy: Path, tmp_path: Path
+) -> None:
     import numpy as np
 
     npz = dataset_copy / "meta" / "uttg" / "episodes" / "episode_000000.npz"

@@ -18,8 +18,24 @@ def test_successful_episode_replays_successfully_and_is_not_flagged(tmp_path: Pa
     from uttg_collect.cli.replay import main as replay
 
     root = tmp_path / "ds"
-    _record(["--dataset.root", str(root), "--dataset.num_episodes", "1", "--sim.width", "64", "--sim.height", "48",
-             "--dataset.vcodec", "h264", "--progress", "false", "--log_level", "WARNING"])
+    _record(
+        [
+            "--dataset.root",
+            str(root),
+            "--dataset.num_episodes",
+            "1",
+            "--sim.width",
+            "64",
+            "--sim.height",
+            "48",
+            "--dataset.vcodec",
+            "h264",
+            "--progress",
+            "false",
+            "--log_level",
+            "WARNING",
+        ]
+    )
     for source in ("input", "action"):
         out = tmp_path / f"{source}.json"
         assert replay(["--root", str(root), "--source", source, "--json", str(out)]) == 0

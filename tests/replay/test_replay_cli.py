@@ -48,8 +48,18 @@ def test_input_through_the_recorded_method_reproduces_the_episode(recorded_datas
 
 
 def test_input_through_another_method_and_rate(recorded_dataset: Path, tmp_path: Path) -> None:
-    report = _replay(recorded_dataset, tmp_path, "--episode", str(JERKY), "--source", "input",
-                     "--method", "uttg-smooth", "--rate-in", "10")
+    report = _replay(
+        recorded_dataset,
+        tmp_path,
+        "--episode",
+        str(JERKY),
+        "--source",
+        "input",
+        "--method",
+        "uttg-smooth",
+        "--rate-in",
+        "10",
+    )
     assert report["rate_in"] == 10 and report["recorded"]["method"] == "zoh"
     # zoh's steps were recorded as the output guard sent them (within the limits), still 3x rougher
     assert report["command_metrics"]["jerk_rms"] < report["recorded_metrics"]["jerk_rms"] / 2.5

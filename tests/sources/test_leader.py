@@ -21,8 +21,9 @@ FRANKA = load_robot("franka")
 
 
 def _context(robot) -> SourceContext:
-    return SourceContext(robot.action_names, robot.home_action, len(robot.end_effectors), robot.gripper_indices,
-                         now=time.perf_counter)
+    return SourceContext(
+        robot.action_names, robot.home_action, len(robot.end_effectors), robot.gripper_indices, now=time.perf_counter
+    )
 
 
 def _samples(source, n: int, timeout: float = 3.0) -> list:
@@ -51,10 +52,14 @@ class _Scene:
 
 def test_joint_map_sign_scale_offset(tmp_path) -> None:
     teleop = FakeLeaderConfig(calibration_dir=tmp_path, rest={"waist.pos": 10.0, "grip.pos": 50.0, "extra": 1.0})
-    config = LeaderSourceConfig(teleop=teleop, rate_hz=200.0, joint_map=[
-        JointMapEntry(name="right_waist", key="waist.pos", sign=-1.0, scale=math.pi / 180, offset=0.1),
-        JointMapEntry(name="right_gripper", key="grip.pos", scale=0.01),
-    ])
+    config = LeaderSourceConfig(
+        teleop=teleop,
+        rate_hz=200.0,
+        joint_map=[
+            JointMapEntry(name="right_waist", key="waist.pos", sign=-1.0, scale=math.pi / 180, offset=0.1),
+            JointMapEntry(name="right_gripper", key="grip.pos", scale=0.01),
+        ],
+    )
     source = build_source(config, "aloha")
     source.open(_context(ALOHA))
     try:
@@ -84,8 +89,9 @@ def test_identity_map_reads_dot_pos_keys(tmp_path) -> None:
 def _fk_samples(tmp_path, anchor: str) -> tuple[list, int]:
     rest = {f"{name}.pos": float(v) for name, v in zip(FRANKA.action_names, FRANKA.home_action)}
     teleop = FakeLeaderConfig(calibration_dir=tmp_path, rest=rest, amplitude=0.2)
-    source = build_source(LeaderSourceConfig(teleop=teleop, mapping="fk", leader_robot="franka", rate_hz=200.0,
-                                             anchor=anchor), "franka")
+    source = build_source(
+        LeaderSourceConfig(teleop=teleop, mapping="fk", leader_robot="franka", rate_hz=200.0, anchor=anchor), "franka"
+    )
     source.open(_context(FRANKA))
     source.start_episode(EpisodeContext(0, 0, _Scene(FRANKA)))
     try:
@@ -100,8 +106,9 @@ def test_fk_mapping_absolute_gives_the_leader_tcp(tmp_path) -> None:
     """Leader and follower both Frankas: every pose target is the FK of a leader reading."""
     samples, reads = _fk_samples(tmp_path, "absolute")
     fk = ForwardKinematics(FRANKA)
-    candidates = [fk.from_action(FRANKA.home_action + 0.2 * math.sin(2 * math.pi * n / 100.0))[0]
-                  for n in range(1, reads + 1)]
+    candidates = [
+        fk.from_action(FRANKA.home_action + 0.2 * math.sin(2 * math.pi * n / 100.0))[0] for n in range(1, reads + 1)
+    ]
     for sample in (samples[0], samples[-1]):
         assert min(np.abs(c - sample.poses[0]).max() for c in candidates) < 1e-9
     assert samples[-1].gripper.shape == (1,)
@@ -123,8 +130,9 @@ def test_connect_failure_names_the_port(tmp_path) -> None:
 
 def test_unknown_keys_list_what_the_leader_sends(tmp_path) -> None:
     teleop = FakeLeaderConfig(calibration_dir=tmp_path, rest={"shoulder_pan.pos": 0.0})
-    source = build_source(LeaderSourceConfig(teleop=teleop, joint_map=[JointMapEntry("left_waist", "waist.pos")]),
-                          "aloha")
+    source = build_source(
+        LeaderSourceConfig(teleop=teleop, joint_map=[JointMapEntry("left_waist", "waist.pos")]), "aloha"
+    )
     with pytest.raises(SourceConfigError, match="shoulder_pan.pos"):
         source.open(_context(ALOHA))
 

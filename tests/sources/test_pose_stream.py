@@ -210,8 +210,22 @@ def test_sender_script_streams_a_joint_recording(receiver, tmp_path) -> None:
     secret.write_bytes(SECRET)
     source = receiver(secret=SECRET)
     host, port = source.address
-    assert module.main([str(tmp_path / "rec.npz"), "--host", host, "--port", str(port), "--secret-file",
-                        str(secret), "--speed", "5"]) == 0
+    assert (
+        module.main(
+            [
+                str(tmp_path / "rec.npz"),
+                "--host",
+                host,
+                "--port",
+                str(port),
+                "--secret-file",
+                str(secret),
+                "--speed",
+                "5",
+            ]
+        )
+        == 0
+    )
     samples = _collect(source, 10)
     assert len(samples) == 10 and source.stats["accepted"] == 10
     assert samples[0].gripper == pytest.approx(home[[6, 13]])
@@ -242,13 +256,23 @@ def _kind(body: bytes, workspace: Workspace | None = WORKSPACE) -> str:
         (_body().replace(b'"t": 0.5', b'"t": ' + HUGE_INT.encode()), "non_finite"),
         (_body().replace(b'"t": 0.5', b'"t": -' + HUGE_INT.encode()), "non_finite"),
         (_body().replace(b"[[1.0, 0.0, 0.0, 0.1]", b"[[1.0, 0.0, 0.0, " + HUGE_INT.encode() + b"]", 1), "non_finite"),
-        (_body(poses=[{"xyz": [-1e300, 0, 0], "wxyz": [1, 0, 0, 0]}, {"xyz": [0, 0.5, 0.3], "wxyz": [1, 0, 0, 0]}]),
-         "out_of_workspace"),
+        (
+            _body(poses=[{"xyz": [-1e300, 0, 0], "wxyz": [1, 0, 0, 0]}, {"xyz": [0, 0.5, 0.3], "wxyz": [1, 0, 0, 0]}]),
+            "out_of_workspace",
+        ),
         (_body(poses=[[1, 0, 0, -1e300, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1], IDENTITY]), "out_of_workspace"),
-        (_body(poses=[{"xyz": [0, 0.5, 0.3], "wxyz": [1e200, 0, 0, 0]}, {"xyz": [0, 0.5, 0.3], "wxyz": [1, 0, 0, 0]}]),
-         "bad_rotation"),
-        (_body(poses=[{"xyz": [0, 0.5, 0.3], "xyzw": [0, 0, 1e-200, 0]}, {"xyz": [0, 0.5, 0.3], "wxyz": [1, 0, 0, 0]}]),
-         "bad_rotation"),
+        (
+            _body(
+                poses=[{"xyz": [0, 0.5, 0.3], "wxyz": [1e200, 0, 0, 0]}, {"xyz": [0, 0.5, 0.3], "wxyz": [1, 0, 0, 0]}]
+            ),
+            "bad_rotation",
+        ),
+        (
+            _body(
+                poses=[{"xyz": [0, 0.5, 0.3], "xyzw": [0, 0, 1e-200, 0]}, {"xyz": [0, 0.5, 0.3], "wxyz": [1, 0, 0, 0]}]
+            ),
+            "bad_rotation",
+        ),
         (_body(poses=[[1e300, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1], IDENTITY]), "bad_rotation"),
         (_body(seq=2**62, t=1e300), "implausible_time"),
         (_body(seq=2**63), "implausible_seq"),
@@ -299,8 +323,10 @@ def test_the_workspace_bound_is_the_robots_reach_plus_margin() -> None:
 
 
 def test_slightly_unnormalized_quaternions_are_normalized_and_grippers_clipped() -> None:
-    body = _body(poses=[{"xyz": [0, 0.5, 0.3], "wxyz": [0, 0, 0, 1.05]}, {"xyz": [0, 0.5, 0.3], "wxyz": [0.95, 0, 0, 0]}],
-                 gripper=[1.4, -0.3])
+    body = _body(
+        poses=[{"xyz": [0, 0.5, 0.3], "wxyz": [0, 0, 0, 1.05]}, {"xyz": [0, 0.5, 0.3], "wxyz": [0.95, 0, 0, 0]}],
+        gripper=[1.4, -0.3],
+    )
     msg = decode(body, 2, 2, WORKSPACE)
     assert msg.poses[0, :3, :3] == pytest.approx(np.diag([-1.0, -1.0, 1.0]), abs=1e-12)
     assert msg.poses[1, :3, :3] == pytest.approx(np.eye(3), abs=1e-12)
@@ -308,14 +334,43 @@ def test_slightly_unnormalized_quaternions_are_normalized_and_grippers_clipped()
 
 
 # hypothesis: structurally valid JSON datagrams whose values are hostile
-_HOSTILE_SCALARS = st.sampled_from([1e300, -1e300, 1e200, 1e-200, 2**62, 2**63, -(2**63) - 1, 10**400, -(10**400),
-                                    float("nan"), float("inf"), float("-inf"), 0, -0.0, 1, True, False, None, "1",
-                                    "Infinity", 1.5, -2.0])
-_NUMBER = st.one_of(_HOSTILE_SCALARS, st.floats(allow_nan=True, allow_infinity=True),
-                    st.integers(min_value=-(10**400), max_value=10**400), st.floats(-3, 3))
-_JUNK = st.recursive(st.one_of(_NUMBER, st.text(max_size=4)),
-                     lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=5), inner, max_size=3),
-                     max_leaves=12)
+_HOSTILE_SCALARS = st.sampled_from(
+    [
+        1e300,
+        -1e300,
+        1e200,
+        1e-200,
+        2**62,
+        2**63,
+        -(2**63) - 1,
+        10**400,
+        -(10**400),
+        float("nan"),
+        float("inf"),
+        float("-inf"),
+        0,
+        -0.0,
+        1,
+        True,
+        False,
+        None,
+        "1",
+        "Infinity",
+        1.5,
+        -2.0,
+    ]
+)
+_NUMBER = st.one_of(
+    _HOSTILE_SCALARS,
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-(10**400), max_value=10**400),
+    st.floats(-3, 3),
+)
+_JUNK = st.recursive(
+    st.one_of(_NUMBER, st.text(max_size=4)),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=5), inner, max_size=3),
+    max_leaves=12,
+)
 
 
 @st.composite
@@ -323,9 +378,13 @@ def _rotation(draw) -> np.ndarray:
     q = np.array(draw(st.lists(st.floats(-1, 1), min_size=4, max_size=4)))
     q = q / np.linalg.norm(q) if np.linalg.norm(q) > 1e-3 else np.array([1.0, 0, 0, 0])
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 @st.composite
@@ -349,19 +408,24 @@ def _hostile_pose(draw, k: int) -> object:
     flat: list = pose.reshape(-1).tolist()
     if draw(st.booleans()):
         flat[draw(st.integers(0, 15))] = draw(_NUMBER)
-    return [flat[4 * r:4 * r + 4] for r in range(4)] if form == "rows" else flat
+    return [flat[4 * r : 4 * r + 4] for r in range(4)] if form == "rows" else flat
 
 
 @st.composite
 def _hostile_datagram(draw) -> bytes:
-    msg: dict = {"seq": draw(st.one_of(st.integers(0, 2**40), _NUMBER)),
-                 "t": draw(st.one_of(st.floats(0, 1e5), _NUMBER, st.floats(-2e10, 2e10))),
-                 "poses": [draw(_hostile_pose(0)), draw(_hostile_pose(1))]}
+    msg: dict = {
+        "seq": draw(st.one_of(st.integers(0, 2**40), _NUMBER)),
+        "t": draw(st.one_of(st.floats(0, 1e5), _NUMBER, st.floats(-2e10, 2e10))),
+        "poses": [draw(_hostile_pose(0)), draw(_hostile_pose(1))],
+    }
     if draw(st.integers(0, 9)) == 0:
         msg["poses"] = draw(st.one_of(_JUNK, st.lists(_hostile_pose(0), max_size=3)))
     if draw(st.booleans()):
-        msg["gripper"] = draw(st.one_of(st.lists(st.floats(-1, 2), min_size=2, max_size=2),
-                                        st.lists(_NUMBER, min_size=2, max_size=2), _JUNK))
+        msg["gripper"] = draw(
+            st.one_of(
+                st.lists(st.floats(-1, 2), min_size=2, max_size=2), st.lists(_NUMBER, min_size=2, max_size=2), _JUNK
+            )
+        )
     if draw(st.integers(0, 9)) == 0:
         msg["v"] = draw(st.one_of(_NUMBER, st.just(1)))
     if draw(st.integers(0, 9)) == 0:
@@ -410,8 +474,14 @@ def test_the_hostile_strategy_reaches_every_outcome() -> None:
     at_bases[:, :3, 3] = WORKSPACE.centers
     rare = encode(1, 0.5, at_bases, np.array([7.0, 0.5]))  # valid poses are rare in the mix: bad gripper once
 
-    @settings(max_examples=3000, deadline=None, database=None, derandomize=True,
-              phases=[Phase.explicit, Phase.generate], suppress_health_check=list(HealthCheck))
+    @settings(
+        max_examples=3000,
+        deadline=None,
+        database=None,
+        derandomize=True,
+        phases=[Phase.explicit, Phase.generate],
+        suppress_health_check=list(HealthCheck),
+    )
     @given(_hostile_datagram())
     @example(rare)
     def collect(body: bytes) -> None:
@@ -434,8 +504,14 @@ def test_arbitrary_bytes_never_raise_anything_else(data: bytes) -> None:
 class _Sender:
     """Valid datagrams of a sender whose clock runs with the receiver's; ``arrival`` is what the receiver sees."""
 
-    def __init__(self, source: PoseStreamSource, seq: int = 1000, t: float = 50.0, arrival: float = 10.0,
-                 secret: bytes | None = None) -> None:
+    def __init__(
+        self,
+        source: PoseStreamSource,
+        seq: int = 1000,
+        t: float = 50.0,
+        arrival: float = 10.0,
+        secret: bytes | None = None,
+    ) -> None:
         self.source, self.seq, self.t, self.arrival, self.secret = source, seq, t, arrival, secret
         self.poses = np.stack([_pose(0.1), _pose(0.2)])
 
@@ -474,9 +550,17 @@ def _stamps_stay_usable(samples: list) -> None:
     assert np.all(np.array([s.t_arrival for s in samples]) - mapped < 1.0)  # no sample mapped a second late
 
 
-@pytest.mark.parametrize(("seq", "t", "kind"), [(2**62, None, "implausible_seq"), (None, 1e300, "implausible_time"),
-                                                (None, 1e9, "implausible_time"), (None, -1e9, "implausible_time"),
-                                                (10**12, 1e6, "implausible_time"), (None, 40.0, "implausible_time")])
+@pytest.mark.parametrize(
+    ("seq", "t", "kind"),
+    [
+        (2**62, None, "implausible_seq"),
+        (None, 1e300, "implausible_time"),
+        (None, 1e9, "implausible_time"),
+        (None, -1e9, "implausible_time"),
+        (10**12, 1e6, "implausible_time"),
+        (None, 40.0, "implausible_time"),
+    ],
+)
 def test_one_poisoned_stamp_does_not_silence_the_stream(seq: int | None, t: float | None, kind: str) -> None:
     source = _offline()
     sender = _Sender(source)

@@ -15,9 +15,15 @@ NAMES = tuple(f"j{i}" for i in range(14))
 def _npz(path, episodes: int = 2, n: int = 100, fps: float = 50.0):
     t = np.tile(np.arange(n) / fps, episodes)
     action = np.concatenate([np.outer(np.arange(n), np.full(14, 0.01)) + e for e in range(episodes)])
-    np.savez(path, timestamp=t.astype(np.float32), action=action.astype(np.float32),
-             episode_index=np.repeat(np.arange(episodes), n), episodes=np.arange(episodes),
-             initial_cube_pose=np.array([[0.1 * (e + 1), 0.5, 0.05, 1, 0, 0, 0] for e in range(episodes)]), fps=fps)
+    np.savez(
+        path,
+        timestamp=t.astype(np.float32),
+        action=action.astype(np.float32),
+        episode_index=np.repeat(np.arange(episodes), n),
+        episodes=np.arange(episodes),
+        initial_cube_pose=np.array([[0.1 * (e + 1), 0.5, 0.05, 1, 0, 0, 0] for e in range(episodes)]),
+        fps=fps,
+    )
     return path
 
 
@@ -35,8 +41,9 @@ def _drain(source, until: float, step: float = 0.005) -> list:
 
 
 def test_npz_replay_rate_delay_and_scene(tmp_path) -> None:
-    source = _open(build_source(ReplaySourceConfig(path=str(_npz(tmp_path / "rec.npz")), rate_hz=20.0,
-                                                   delay_ms=30.0), "aloha"))
+    source = _open(
+        build_source(ReplaySourceConfig(path=str(_npz(tmp_path / "rec.npz")), rate_hz=20.0, delay_ms=30.0), "aloha")
+    )
     assert source.nominal_rate == 20.0 and not source.live
     assert source.initial_scene(1)["cube_pose"][0] == pytest.approx(0.2)
     assert source.initial_scene(2)["cube_pose"][0] == pytest.approx(0.1)  # episodes cycle
@@ -83,8 +90,10 @@ def test_lerobot_dataset_action_column_with_recorded_scene(tmp_path) -> None:
     for episode in range(2):
         for n in range(30):
             recorder.add_frame(Frame(n, n / 25, np.zeros(14), np.full(14, episode + n / 100.0), {}))
-        recorder.save_episode({"scene": {"seed": episode, "cube_pose": [0.05 * episode, 0.5, 0.05, 1, 0, 0, 0]}},
-                              {"frame_t": np.arange(30) / 25})
+        recorder.save_episode(
+            {"scene": {"seed": episode, "cube_pose": [0.05 * episode, 0.5, 0.05, 1, 0, 0, 0]}},
+            {"frame_t": np.arange(30) / 25},
+        )
     recorder.close()
     source = _open(build_source(ReplaySourceConfig(repo_id="local/replay_src", root=str(root)), "aloha"))
     assert source.nominal_rate == pytest.approx(25.0)

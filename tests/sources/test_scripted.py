@@ -40,8 +40,11 @@ class _Scene:
 
 def _run(seed: int, noise: NoiseConfig | None = None, env: str = "aloha_transfer_cube", robot=ALOHA):
     source = ScriptedSource(25.0, noise)
-    source.open(SourceContext(robot.action_names, robot.home_action, len(robot.end_effectors),
-                              robot.gripper_indices, env_name=env))
+    source.open(
+        SourceContext(
+            robot.action_names, robot.home_action, len(robot.end_effectors), robot.gripper_indices, env_name=env
+        )
+    )
     scene = _Scene(robot, [0.1, 0.5, 0.02, 1, 0, 0, 0])
     source.start_episode(EpisodeContext(0, seed, scene))
     samples, t = [], 0.0
@@ -68,8 +71,9 @@ def test_stream_is_deterministic_per_seed_and_at_the_input_rate() -> None:
 def test_the_operator_waits_for_a_slow_robot() -> None:
     """A robot that never moves: each waiting phase holds its goal for the timeout, then moves on."""
     source = ScriptedSource(25.0)
-    source.open(SourceContext(ALOHA.action_names, ALOHA.home_action, 2, ALOHA.gripper_indices,
-                              env_name="aloha_transfer_cube"))
+    source.open(
+        SourceContext(ALOHA.action_names, ALOHA.home_action, 2, ALOHA.gripper_indices, env_name="aloha_transfer_cube")
+    )
     source.start_episode(EpisodeContext(0, 0, _Scene(ALOHA, [0.1, 0.5, 0.02, 1, 0, 0, 0])))
     t = 0.0
     while not source.finished() and t < 60.0:

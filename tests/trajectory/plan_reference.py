@@ -90,7 +90,11 @@ def reference_spline(intervals, data, p, mu, t_ref, v0, a0):
     residual = m_free[[0, -1]] - np.vstack([a0, np.zeros(num_joints)])
     kappa = np.linalg.solve(k_mat, residual)
     accelerations = m_free - (x @ kappa) / mu
-    values = data - lam * p[:, None] * _tri(c_diag, c_off, accelerations) - (p[:, None] * _tri(c_diag, c_off, z)) @ kappa / mu
+    values = (
+        data
+        - lam * p[:, None] * _tri(c_diag, c_off, accelerations)
+        - (p[:, None] * _tri(c_diag, c_off, z)) @ kappa / mu
+    )
     return np.concatenate([[0.0], np.cumsum(intervals)]), values, accelerations
 
 
@@ -127,8 +131,11 @@ def reference_within_limits(intervals, data, p, mu, t_ref, v0, a0, limits: Joint
     with np.errstate(invalid="ignore", divide="ignore"):
         speed = (np.abs(np.diff(data, axis=0)) / limits.velocity).max(axis=1) / intervals
     intervals = intervals * np.maximum(np.nan_to_num(speed, nan=0.0) * OVERSHOOT, 1.0)
-    unlimited = not (np.isfinite(limits.velocity).any() or np.isfinite(limits.acceleration).any()
-                     or (use_jerk and np.isfinite(limits.jerk).any()))
+    unlimited = not (
+        np.isfinite(limits.velocity).any()
+        or np.isfinite(limits.acceleration).any()
+        or (use_jerk and np.isfinite(limits.jerk).any())
+    )
     iterations = 0
     while True:
         times, values, acc = reference_spline(intervals, data, p, mu, t_ref, v0, a0)
@@ -136,10 +143,16 @@ def reference_within_limits(intervals, data, p, mu, t_ref, v0, a0, limits: Joint
             return times, values, acc, 0.0, iterations
         ratios = reference_ratios(times, values, acc, limits, use_jerk, v0, a0)
         worst = float(ratios.max())
-        if worst <= 1.0 + TOLERANCE or times[-1] > MAX_STRETCH * original or iterations >= LOCAL_ITERATIONS + GLOBAL_ITERATIONS:
+        if (
+            worst <= 1.0 + TOLERANCE
+            or times[-1] > MAX_STRETCH * original
+            or iterations >= LOCAL_ITERATIONS + GLOBAL_ITERATIONS
+        ):
             return times, values, acc, worst, iterations
         if iterations < LOCAL_ITERATIONS:
-            intervals = intervals * np.where(ratios > 1.0 + TOLERANCE, np.minimum(ratios * OVERSHOOT, MAX_LOCAL_STEP), 1.0)
+            intervals = intervals * np.where(
+                ratios > 1.0 + TOLERANCE, np.minimum(ratios * OVERSHOOT, MAX_LOCAL_STEP), 1.0
+            )
         else:
             intervals = intervals * max(worst * OVERSHOOT, MIN_GLOBAL_STEP)
         iterations += 1
@@ -162,8 +175,14 @@ def _position_range(times, values, accelerations):
     return lo, hi
 
 
-def reference_build_plan(request: PlanRequest, limits: JointLimits, mu: float, t_ref: float,
-                         inserted_weight: float = 1.0, use_jerk: bool = True) -> ReferencePlan:
+def reference_build_plan(
+    request: PlanRequest,
+    limits: JointLimits,
+    mu: float,
+    t_ref: float,
+    inserted_weight: float = 1.0,
+    use_jerk: bool = True,
+) -> ReferencePlan:
     """Knots, tail and inserted points, time scaling, position-limit check: as ``build_plan`` does."""
     rel = np.concatenate([[0.0], np.asarray(request.knot_times, dtype=float) - request.start_time])
     values = np.vstack([request.q[None, :], request.targets])
@@ -184,7 +203,8 @@ def reference_build_plan(request: PlanRequest, limits: JointLimits, mu: float, t
         inv_w = np.insert(inv_w, k + 1, 1.0 / inserted_weight)
         original = np.insert(original, k + 1, False)
     times, s, m, worst, iterations = reference_within_limits(
-        np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk)
+        np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk
+    )
     lo, hi = _position_range(times, s, m)
     in_range = limits.contains_range(lo, hi, request.q)
     knot_times = request.start_time + times[original][1 : len(request.knot_times) + 1]

@@ -11,7 +11,9 @@ from uttg_collect.trajectory.adaptive import lead_factor
 from uttg_collect.trajectory.generator import GeneratorConfig
 from uttg_collect.trajectory.one_euro import OneEuroFilter, smoothing_factor
 
-ADAPTIVE = "uttg-rapid+kf:grid_periods=1:tick=0:reach=0.9:points=3:weight=0.05:horizon_periods=1:q=5:min_cutoff=1:beta=64"
+ADAPTIVE = (
+    "uttg-rapid+kf:grid_periods=1:tick=0:reach=0.9:points=3:weight=0.05:horizon_periods=1:q=5:min_cutoff=1:beta=64"
+)
 PLAIN = ADAPTIVE.split(":min_cutoff")[0]
 
 
@@ -89,8 +91,7 @@ def test_fast_motion_is_not_lagged_much_more_than_without_adaptation():
 event = st.tuples(st.floats(0.005, 0.08), st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3))
 
 
-@settings(max_examples=25, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow])
 @given(spec=st.lists(event, min_size=3, max_size=30), scale=st.sampled_from([0.002, 0.05, 0.3]))
 def test_c2_and_limits_across_replans_on_random_inputs(spec, scale):
     lim = bounded_limits()

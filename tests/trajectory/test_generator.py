@@ -114,7 +114,8 @@ def test_stall_comes_to_rest_and_huge_jump_is_reached_within_limits(method):
 
 def test_method_names_and_parameters():
     assert parse_method("uttg-rapid+kf:mu=0.3:horizon_ms=30") == MethodSpec(
-        "uttg-rapid+kf", generator={"mu": 0.3, "prediction_horizon": ms(30)})
+        "uttg-rapid+kf", generator={"mu": 0.3, "prediction_horizon": ms(30)}
+    )
     fast = parse_method("uttg-fast:mu=0.4")
     assert fast.base == "uttg-rapid+kf" and fast.generator["mu"] == 0.4
     assert fast.generator["grid_latency"] == PRESETS["uttg-fast"].generator["grid_latency"]

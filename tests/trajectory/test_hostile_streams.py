@@ -13,10 +13,17 @@ from tests.trajectory.streams import assert_feasible_and_c2, bounded_limits
 from uttg_collect.methods import make_follower
 from uttg_collect.trajectory.follower import InvalidTargetError
 
-METHODS = ["uttg-precise", "uttg-rapid", "uttg-precise+kf", "uttg-rapid+kf", "uttg-smooth", "uttg-fast",
-           # speed-adaptive smoothing and lead (GeneratorConfig.adaptive_* / lead_speed), beyond the presets
-           "uttg-rapid+kf:grid_periods=1:tick=0:reach=0.9:points=3:weight=0.05:min_cutoff=1:beta=256:lead_speed=0.1",
-           "uttg-precise+kf:min_cutoff=0.5:beta=8:d_cutoff=2"]
+METHODS = [
+    "uttg-precise",
+    "uttg-rapid",
+    "uttg-precise+kf",
+    "uttg-rapid+kf",
+    "uttg-smooth",
+    "uttg-fast",
+    # speed-adaptive smoothing and lead (GeneratorConfig.adaptive_* / lead_speed), beyond the presets
+    "uttg-rapid+kf:grid_periods=1:tick=0:reach=0.9:points=3:weight=0.05:min_cutoff=1:beta=256:lead_speed=0.1",
+    "uttg-precise+kf:min_cutoff=0.5:beta=8:d_cutoff=2",
+]
 KINDS = ["normal", "normal", "normal", "nan", "inf", "short", "duplicate", "past", "future", "jump", "beyond", "stall"]
 
 event = st.tuples(
@@ -88,8 +95,9 @@ def _run_streams(method: str, count: int, max_events: int) -> int:
     return how many were run, so the count is checked rather than assumed."""
     ran = 0
 
-    @settings(max_examples=count, deadline=None, derandomize=True, database=None,
-              suppress_health_check=[HealthCheck.too_slow])
+    @settings(
+        max_examples=count, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow]
+    )
     @given(spec=st.lists(event, min_size=3, max_size=max_events))
     def one(spec: list) -> None:
         nonlocal ran

@@ -24,7 +24,9 @@ def test_presets_are_typed_specs_of_generator_and_predictor_fields():
 
 
 def test_a_preset_means_what_its_spec_string_says():
-    written = "uttg-rapid+kf:grid_periods=1.5:horizon_periods=0:points=1:mu=0.5:q=2:tick=0:reach=0.9:min_cutoff=1:beta=256"
+    written = (
+        "uttg-rapid+kf:grid_periods=1.5:horizon_periods=0:points=1:mu=0.5:q=2:tick=0:reach=0.9:min_cutoff=1:beta=256"
+    )
     assert parse_method(written) == PRESETS["uttg-smooth"]
     follower = make_follower("uttg-smooth", JointLimits.unlimited(2), 25.0, 200.0)
     assert follower.config.grid_latency == pytest.approx(1.5 / 25.0)
@@ -37,12 +39,15 @@ def test_user_parameters_override_a_preset():
     assert follower.config.prediction_horizon == pytest.approx(0.03)
 
 
-@pytest.mark.parametrize(("spec", "names"), [
-    ("uttg-rapid:horizon_ms=30:horizon_periods=1", ("horizon_ms", "horizon_periods")),
-    ("uttg-rapid:grid_ms=30:grid_periods=1", ("grid_ms", "grid_periods")),
-    ("uttg-rapid:prediction_points=2:points=1", ("prediction_points", "points")),
-    ("uttg-rapid+kf:q=1:process_noise=2", ("q", "process_noise")),
-])
+@pytest.mark.parametrize(
+    ("spec", "names"),
+    [
+        ("uttg-rapid:horizon_ms=30:horizon_periods=1", ("horizon_ms", "horizon_periods")),
+        ("uttg-rapid:grid_ms=30:grid_periods=1", ("grid_ms", "grid_periods")),
+        ("uttg-rapid:prediction_points=2:points=1", ("prediction_points", "points")),
+        ("uttg-rapid+kf:q=1:process_noise=2", ("q", "process_noise")),
+    ],
+)
 def test_two_keys_for_one_field_are_an_error_naming_both(spec, names):
     with pytest.raises(UnknownMethodError) as err:
         parse_method(spec)

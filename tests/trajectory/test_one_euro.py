@@ -14,16 +14,34 @@ from uttg_collect.trajectory.one_euro import OneEuroFilter, OneEuroInterpolation
 
 # The first 24 rows of groundTruth.csv in casiez/OneEuroFilter (timestamp, noisy, filtered), made by the reference
 # implementations with freq 120 Hz, mincutoff 1.0, beta 0.1, dcutoff 1.0; printed to 6 significant digits.
-GROUND_TRUTH = np.array([
-    [0.0, -0.0385099, -0.0385099], [0.00833333, -0.0280664, -0.0379872], [0.0166667, 0.048622, -0.0334427],
-    [0.025, 0.111498, -0.0252696], [0.0333333, 0.053026, -0.0207099], [0.0416667, 0.120548, -0.0119912],
-    [0.05, 0.00972308, -0.0106507], [0.0583333, 0.074193, -0.00526521], [0.0666667, -0.0236801, -0.00641239],
-    [0.075, 0.0462396, -0.00308863], [0.0833333, 0.0892027, 0.00291027], [0.0916667, 0.158329, 0.0135545],
-    [0.1, 0.0423086, 0.01552], [0.108333, 0.0887203, 0.0206024], [0.116667, 0.039102, 0.0218784],
-    [0.125, 0.140277, 0.030313], [0.133333, 0.156938, 0.0396331], [0.141667, 0.0961089, 0.0438101],
-    [0.15, 0.216881, 0.0572083], [0.158333, 0.067538, 0.057997], [0.166667, 0.0737634, 0.0591871],
-    [0.175, 0.0989231, 0.0621793], [0.183333, 0.148209, 0.0687489], [0.191667, 0.0959887, 0.0708137],
-])
+GROUND_TRUTH = np.array(
+    [
+        [0.0, -0.0385099, -0.0385099],
+        [0.00833333, -0.0280664, -0.0379872],
+        [0.0166667, 0.048622, -0.0334427],
+        [0.025, 0.111498, -0.0252696],
+        [0.0333333, 0.053026, -0.0207099],
+        [0.0416667, 0.120548, -0.0119912],
+        [0.05, 0.00972308, -0.0106507],
+        [0.0583333, 0.074193, -0.00526521],
+        [0.0666667, -0.0236801, -0.00641239],
+        [0.075, 0.0462396, -0.00308863],
+        [0.0833333, 0.0892027, 0.00291027],
+        [0.0916667, 0.158329, 0.0135545],
+        [0.1, 0.0423086, 0.01552],
+        [0.108333, 0.0887203, 0.0206024],
+        [0.116667, 0.039102, 0.0218784],
+        [0.125, 0.140277, 0.030313],
+        [0.133333, 0.156938, 0.0396331],
+        [0.141667, 0.0961089, 0.0438101],
+        [0.15, 0.216881, 0.0572083],
+        [0.158333, 0.067538, 0.057997],
+        [0.166667, 0.0737634, 0.0591871],
+        [0.175, 0.0989231, 0.0621793],
+        [0.183333, 0.148209, 0.0687489],
+        [0.191667, 0.0959887, 0.0708137],
+    ]
+)
 
 
 def run(f: OneEuroFilter, stamps, values) -> np.ndarray:
@@ -105,15 +123,35 @@ def test_reset_forgets_history_and_stamps_must_increase():
     assert f(0.0, np.array([5.0]))[0] == 5.0
 
 
-@pytest.mark.parametrize("kwargs", [{"min_cutoff": 0.0}, {"min_cutoff": -1.0}, {"min_cutoff": math.nan},
-                                    {"d_cutoff": 0.0}, {"d_cutoff": math.inf}, {"beta": -0.1}, {"beta": math.inf}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"min_cutoff": 0.0},
+        {"min_cutoff": -1.0},
+        {"min_cutoff": math.nan},
+        {"d_cutoff": 0.0},
+        {"d_cutoff": math.inf},
+        {"beta": -0.1},
+        {"beta": math.inf},
+    ],
+)
 def test_bad_filter_parameters_raise(kwargs):
     with pytest.raises(ValueError):
         OneEuroFilter(**kwargs)
 
 
-@pytest.mark.parametrize("spec", ["oneeuro:min_cutoff=0", "oneeuro:beta=-1", "oneeuro:d_cutoff=nan",
-                                  "oneeuro:min_cutoff=inf", "oneeuro:beta=fast", "oneeuro:mu=0.5", "oneeuro:beta"])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "oneeuro:min_cutoff=0",
+        "oneeuro:beta=-1",
+        "oneeuro:d_cutoff=nan",
+        "oneeuro:min_cutoff=inf",
+        "oneeuro:beta=fast",
+        "oneeuro:mu=0.5",
+        "oneeuro:beta",
+    ],
+)
 def test_bad_spec_parameters_are_unknown_method_errors(spec):
     with pytest.raises(UnknownMethodError):
         make_follower(spec, bounded_limits(), 25.0, 200.0)

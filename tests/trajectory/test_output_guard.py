@@ -21,8 +21,9 @@ def test_a_plan_within_the_limits_passes_unchanged() -> None:
     follower = make_follower("uttg-smooth", limits, 25.0, 200.0)
     follower.reset(0.0, np.zeros(3))
     rng = np.random.default_rng(3)
-    events = [(k / 25.0, np.clip(0.8 * np.sin(k / 8.0 + np.arange(3)) + rng.normal(0, 0.01, 3), -1.4, 1.4))
-              for k in range(75)]
+    events = [
+        (k / 25.0, np.clip(0.8 * np.sin(k / 8.0 + np.arange(3)) + rng.normal(0, 0.01, 3), -1.4, 1.4)) for k in range(75)
+    ]
     _, states = drive(follower, events, 3.0, rate=200.0)
     guard = OutputGuard(limits, DT)
     guard.reset(np.zeros(3))

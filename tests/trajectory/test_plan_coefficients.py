@@ -19,9 +19,12 @@ def _members(follower):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10_000), method=st.sampled_from(["uttg-smooth", "uttg-fast", "uttg-precise",
-                                                             "uttg-rapid+kf"]),
-       grouped=st.booleans(), jump=st.booleans())
+@given(
+    seed=st.integers(0, 10_000),
+    method=st.sampled_from(["uttg-smooth", "uttg-fast", "uttg-precise", "uttg-rapid+kf"]),
+    grouped=st.booleans(),
+    jump=st.booleans(),
+)
 def test_published_plan_continues_the_running_plan_exactly(seed: int, method: str, grouped: bool, jump: bool) -> None:
     rng = np.random.default_rng(seed)
     limits = bounded_limits(4)

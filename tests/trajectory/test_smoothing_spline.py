@@ -47,8 +47,17 @@ def plans(draw: st.DrawFn, hard_start_only: bool = False) -> dict[str, np.ndarra
     if hard_start_only or draw(st.booleans()):
         p[0] = 0.0
     vec = st.lists(finite, min_size=joints, max_size=joints).map(np.array)
-    return {"intervals": intervals, "data": data, "p": p, "mu": draw(st.floats(0.3, 0.9999)), "t_ref": t_ref,
-            "v0": draw(vec), "a0": draw(vec) / t_ref, "v_end": draw(vec), "a_end": draw(vec) / t_ref}
+    return {
+        "intervals": intervals,
+        "data": data,
+        "p": p,
+        "mu": draw(st.floats(0.3, 0.9999)),
+        "t_ref": t_ref,
+        "v0": draw(vec),
+        "a0": draw(vec) / t_ref,
+        "v_end": draw(vec),
+        "a_end": draw(vec) / t_ref,
+    }
 
 
 def _close(actual: np.ndarray, expected: np.ndarray, rel: float = 1e-9, scale: float | None = None) -> None:
@@ -79,16 +88,26 @@ def test_h1_solver_is_the_constrained_optimum_and_its_energy_is_mAm(plan: dict) 
     velocities and accelerations, and its bending energy (exact 2-point Gauss quadrature of its own
     acceleration) equals m^T A m."""
     intervals, data, p = plan["intervals"], plan["data"], plan["p"]
-    sol = solve_smoothing_spline(intervals, data, p, plan["mu"], plan["t_ref"], plan["v0"], plan["a0"],
-                                 plan["v_end"], plan["a_end"])
+    sol = solve_smoothing_spline(
+        intervals, data, p, plan["mu"], plan["t_ref"], plan["v0"], plan["a0"], plan["v_end"], plan["a_end"]
+    )
     weights = np.where(p > 0, 1.0 / np.where(p > 0, p, 1.0), 1.0)  # w_0 is unused (the start is hard)
     a, c = dense_matrices(intervals)
     # The oracle works in time units of T_ref (the objective is invariant under that change of unit:
     # velocities scale by T_ref, accelerations by T_ref^2) so its dense KKT system is well conditioned.
     tr = plan["t_ref"]
     for j in range(data.shape[1]):
-        s, m = kkt_solve(intervals / tr, data[:, j], weights, plan["mu"], 1.0, plan["v0"][j] * tr,
-                         plan["a0"][j] * tr**2, plan["v_end"][j] * tr, plan["a_end"][j] * tr**2)
+        s, m = kkt_solve(
+            intervals / tr,
+            data[:, j],
+            weights,
+            plan["mu"],
+            1.0,
+            plan["v0"][j] * tr,
+            plan["a0"][j] * tr**2,
+            plan["v_end"][j] * tr,
+            plan["a_end"][j] * tr**2,
+        )
         _close(sol.values[:, j], s)
         _close(sol.accelerations[:, j] * tr**2, m)
 
@@ -116,8 +135,9 @@ def test_h1_solver_is_the_constrained_optimum_and_its_energy_is_mAm(plan: dict) 
 def test_h2_interpolating_limit_equals_clamped_cubic_spline():
     intervals, data, v0, _ = random_plan(joints=2)
     v_end = RNG.normal(size=2)
-    sol = solve_smoothing_spline(intervals, data, np.ones(10), 1.0, 1.0, v0, np.zeros(2), v_end,
-                                 constrain_acceleration=False)
+    sol = solve_smoothing_spline(
+        intervals, data, np.ones(10), 1.0, 1.0, v0, np.zeros(2), v_end, constrain_acceleration=False
+    )
     assert np.allclose(sol.values, data, atol=1e-12)
     t = sol.times
     for j in range(2):
@@ -138,8 +158,17 @@ def test_h3_natural_smoothing_spline_matches_scipy():
     # Pinning the end velocities at the natural optimum's own values leaves that optimum unchanged.
     v0, v_end = ref(t[0], 1), ref(t[-1], 1)
     mu = 0.5  # lambda = (1 - mu)/mu * T_ref^3 = T_ref^3
-    sol = solve_smoothing_spline(np.diff(t), y[:, None], np.ones(12), mu, lam ** (1 / 3),
-                                 np.array([v0]), np.zeros(1), np.array([v_end]), np.zeros(1))
+    sol = solve_smoothing_spline(
+        np.diff(t),
+        y[:, None],
+        np.ones(12),
+        mu,
+        lam ** (1 / 3),
+        np.array([v0]),
+        np.zeros(1),
+        np.array([v_end]),
+        np.zeros(1),
+    )
     assert np.allclose(sol.values[:, 0], ref(t), atol=1e-9)
     assert np.allclose(sol.accelerations[:, 0], ref(t, 2), atol=1e-8)
 
@@ -153,8 +182,9 @@ def test_h4_solver_matches_the_paper_closed_form_eq7_eq8(plan: dict) -> None:
     The project's banded solver must give exactly that (dense numpy solve here), to 1e-9 relative.
     """
     intervals, data, p, mu, t_ref = plan["intervals"], plan["data"], plan["p"], plan["mu"], plan["t_ref"]
-    sol = solve_smoothing_spline(intervals, data, p, mu, t_ref, plan["v0"], np.zeros(data.shape[1]),
-                                 plan["v_end"], constrain_acceleration=False)
+    sol = solve_smoothing_spline(
+        intervals, data, p, mu, t_ref, plan["v0"], np.zeros(data.shape[1]), plan["v_end"], constrain_acceleration=False
+    )
     # In time units of T_ref (lambda = (1 - mu) / mu, velocities x T_ref, accelerations x T_ref^2): the
     # same optimum, and a well-conditioned dense system.
     a, c = dense_matrices(intervals / t_ref)
@@ -180,8 +210,9 @@ def test_h4_closed_form_reduces_to_the_paper_eq7_for_w_equal_i() -> None:
     mu, t_ref = 0.6, 1.3
     lam = (1.0 - mu) / mu * t_ref**3
     s7 = q - lam * c.T @ np.linalg.solve(a + lam * c @ c.T, c @ q)
-    sol = solve_smoothing_spline(intervals, q, np.ones(9), mu, t_ref, np.zeros(2), np.zeros(2),
-                                 constrain_acceleration=False)
+    sol = solve_smoothing_spline(
+        intervals, q, np.ones(9), mu, t_ref, np.zeros(2), np.zeros(2), constrain_acceleration=False
+    )
     np.testing.assert_allclose(sol.values, s7, rtol=0, atol=1e-12)
 
 
@@ -259,7 +290,9 @@ def test_lambda_normalization_and_bad_input():
     with pytest.raises(SplineError, match="at least 2 pieces"):
         solve_smoothing_spline(np.ones(1), np.zeros((2, 1)), np.ones(2), 0.5, 1.0, np.zeros(1), np.zeros(1))
     with pytest.raises(SplineError, match="> 0"):
-        solve_smoothing_spline(np.array([1.0, 0.0, 1.0]), np.zeros((4, 1)), np.ones(4), 0.5, 1.0, np.zeros(1), np.zeros(1))
+        solve_smoothing_spline(
+            np.array([1.0, 0.0, 1.0]), np.zeros((4, 1)), np.ones(4), 0.5, 1.0, np.zeros(1), np.zeros(1)
+        )
 
 
 def test_position_range_is_exact():

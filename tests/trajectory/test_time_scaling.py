@@ -125,8 +125,12 @@ def _random_request(rng, num_joints, knots, lim, period):
 def _assert_same_plan(plan, ref):
     traj = plan.trajectory
     assert traj.values.shape == ref.values.shape
-    for new, old in ((traj.times, ref.times), (traj.values, ref.values), (traj.accelerations, ref.accelerations),
-                     (plan.knot_times, ref.knot_times)):
+    for new, old in (
+        (traj.times, ref.times),
+        (traj.values, ref.values),
+        (traj.accelerations, ref.accelerations),
+        (plan.knot_times, ref.knot_times),
+    ):
         assert np.abs(new - old).max() <= 1e-10 * max(np.abs(old).max(), 1.0)
     assert plan.feasible == ref.feasible and plan.in_range == ref.in_range
 
@@ -135,8 +139,9 @@ def _assert_same_plan(plan, ref):
 @pytest.mark.parametrize("use_jerk", [True, False])
 def test_build_plan_equals_reference_planner(mu, use_jerk):
     rng = np.random.default_rng(11 + int(1000 * mu) + use_jerk)
-    lim = JointLimits(np.full(4, -1.5), np.full(4, 1.5), [1.0, 2.0, 3.0, 8.0], [4.0, 10.0, 20.0, 80.0],
-                      [40.0, 200.0, 1000.0, 2000.0])
+    lim = JointLimits(
+        np.full(4, -1.5), np.full(4, 1.5), [1.0, 2.0, 3.0, 8.0], [4.0, 10.0, 20.0, 80.0], [40.0, 200.0, 1000.0, 2000.0]
+    )
     for _ in range(40):
         knots = int(rng.choice([1, 2, 3, 5, 12, 50]))
         period = float(rng.choice([0.02, 0.04, 0.1]))
@@ -164,5 +169,6 @@ def test_reused_work_arrays_do_not_leak_between_plans():
     for i in range(30):
         lim, use_jerk = (slow, fast)[i % 2], bool(i % 3)
         req = _random_request(rng, 3, int(rng.choice([6, 6, 9])), slow, 0.04)
-        _assert_same_plan(build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk),
-                          reference_build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk))
+        _assert_same_plan(
+            build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk), reference_build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk)
+        )

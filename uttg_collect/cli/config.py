@@ -1,8 +1,8 @@
 """``uttg-config``: create and inspect robot parameter files.
 
-  uttg-config generate --urdf PATH [--ee [NAME=]FRAME ...] [--gripper [NAME=]JOINT ...] --out configs/robots/NAME.yaml
-  uttg-config show --robot NAME_OR_PATH
-  uttg-config list
+uttg-config generate --urdf PATH [--ee [NAME=]FRAME ...] [--gripper [NAME=]JOINT ...] --out configs/robots/NAME.yaml
+uttg-config show --robot NAME_OR_PATH
+uttg-config list
 """
 
 from __future__ import annotations
@@ -36,14 +36,19 @@ def _generate(args: argparse.Namespace) -> int:
         return 2
     name = args.name or out.stem
     params = default_parameters(
-        Path(args.urdf), name, end_effector_requests(args.ee or []), gripper_requests(args.gripper or []),
+        Path(args.urdf),
+        name,
+        end_effector_requests(args.ee or []),
+        gripper_requests(args.gripper or []),
         urdf_reference=relative_reference(Path(args.urdf), out),
     )
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(dump_parameters(params, HEADER.format(name=name)), encoding="utf-8")
     config = load_robot(out)  # what we wrote must load
-    print(f"wrote {out}: {config.action_dim} actions ({', '.join(config.action_names)}), "
-          f"end effectors {[e.frame for e in config.end_effectors]}")
+    print(
+        f"wrote {out}: {config.action_dim} actions ({', '.join(config.action_names)}), "
+        f"end effectors {[e.frame for e in config.end_effectors]}"
+    )
     return 0
 
 
@@ -62,8 +67,19 @@ def limits_table(config: RobotConfig) -> str:
         else:
             g = config.gripper(entry.gripper)  # type: ignore[arg-type]
             kind, sources = "gripper(0-1)", (g.acceleration.source, g.jerk.source)
-        rows.append((str(i), entry.name, kind, _fmt(lim.lower[i]), _fmt(lim.upper[i]), _fmt(lim.velocity[i]),
-                     _fmt(lim.acceleration[i]), _fmt(lim.jerk[i]), *sources))
+        rows.append(
+            (
+                str(i),
+                entry.name,
+                kind,
+                _fmt(lim.lower[i]),
+                _fmt(lim.upper[i]),
+                _fmt(lim.velocity[i]),
+                _fmt(lim.acceleration[i]),
+                _fmt(lim.jerk[i]),
+                *sources,
+            )
+        )
     widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]) - 1)]
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(r[:-1], widths)) + "  " + r[-1] for r in rows]
     lines.insert(1, "-" * min(160, max(len(line) for line in lines)))
@@ -80,8 +96,10 @@ def describe(config: RobotConfig) -> str:
         f"{list(config.gripper_indices)}",
     ]
     for ee in config.end_effectors:
-        parts.append(f"end effector: {ee.name}: frame {ee.frame}, TCP xyz {ee.tcp_offset[:3, 3].round(6).tolist()}, "
-                     f"moved by action {list(ee.action_indices)}")
+        parts.append(
+            f"end effector: {ee.name}: frame {ee.frame}, TCP xyz {ee.tcp_offset[:3, 3].round(6).tolist()}, "
+            f"moved by action {list(ee.action_indices)}"
+        )
     parts.append("home:         " + ", ".join(f"{n}={v:.4g}" for n, v in zip(config.action_names, config.home_action)))
     parts.append("")
     parts.append("limits (action space, factors applied; rad, m, normalized for grippers):")
@@ -112,10 +130,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     gen = sub.add_parser("generate", help="write a parameter file from a URDF")
     gen.add_argument("--urdf", required=True, help="path to the robot's URDF")
-    gen.add_argument("--ee", action="append", metavar="[NAME=]FRAME",
-                     help="end-effector frame (repeat for several arms); default: the deepest link")
-    gen.add_argument("--gripper", action="append", metavar="[NAME=]JOINT",
-                     help="joint that drives a gripper (its mimic joints follow); repeat per gripper")
+    gen.add_argument(
+        "--ee",
+        action="append",
+        metavar="[NAME=]FRAME",
+        help="end-effector frame (repeat for several arms); default: the deepest link",
+    )
+    gen.add_argument(
+        "--gripper",
+        action="append",
+        metavar="[NAME=]JOINT",
+        help="joint that drives a gripper (its mimic joints follow); repeat per gripper",
+    )
     gen.add_argument("--name", help="robot name (default: the output file's stem)")
     gen.add_argument("--out", required=True, help="output .yaml, e.g. configs/robots/NAME.yaml")
     gen.add_argument("--force", action="store_true", help="overwrite an existing file")

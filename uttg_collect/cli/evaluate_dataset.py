@@ -19,18 +19,31 @@ logger = logging.getLogger("uttg_collect.evaluate.dataset")
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     doc = __doc__ or ""
-    parser = subparsers.add_parser("dataset", help=doc.splitlines()[0].split(": ", 1)[-1].rstrip("."),
-                                   description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = subparsers.add_parser(
+        "dataset",
+        help=doc.splitlines()[0].split(": ", 1)[-1].rstrip("."),
+        description=doc,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--root", required=True, type=Path, help="dataset root written by uttg-record")
     parser.add_argument("--out", required=True, type=Path, help="directory for report.md, report.json and PNGs")
-    parser.add_argument("--drop-flagged", type=Path, metavar="OUT_ROOT",
-                        help="write a copy of the dataset without the flagged episodes here (LeRobot delete_episodes)")
-    parser.add_argument("--z-threshold", type=float, default=3.5,
-                        help="robust z-score above which MAV / jerk RMS flags an episode (default 3.5)")
+    parser.add_argument(
+        "--drop-flagged",
+        type=Path,
+        metavar="OUT_ROOT",
+        help="write a copy of the dataset without the flagged episodes here (LeRobot delete_episodes)",
+    )
+    parser.add_argument(
+        "--z-threshold",
+        type=float,
+        default=3.5,
+        help="robust z-score above which MAV / jerk RMS flags an episode (default 3.5)",
+    )
     parser.add_argument("--keep-failed", action="store_true", help="do not flag episodes that failed the task")
     parser.add_argument("--skip-video-check", action="store_true", help="do not decode the videos")
-    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True,
-                        help="progress bar (only on a terminal)")
+    parser.add_argument(
+        "--progress", action=argparse.BooleanOptionalAction, default=True, help="progress bar (only on a terminal)"
+    )
     parser.set_defaults(run=run)
     return parser
 
@@ -54,19 +67,23 @@ def run(args: argparse.Namespace) -> int:
     rules = FlagRules(z_threshold=args.z_threshold, flag_failed=not args.keep_failed)
     try:
         dataset = RecordedDataset(args.root)
-        report = evaluate_dataset(dataset, rules, check_videos=not args.skip_video_check,
-                                  progress=args.progress and sys.stderr.isatty())
+        report = evaluate_dataset(
+            dataset, rules, check_videos=not args.skip_video_check, progress=args.progress and sys.stderr.isatty()
+        )
     except ReplayError as err:
         return fail("uttg-evaluate dataset", err)
     drop_hint = None
     if report.flags and not args.drop_flagged:
         filtered = args.root.with_name(args.root.name + "_filtered")
-        drop_hint = (f"uttg-evaluate dataset --root {args.root} --out {args.out} --drop-flagged {filtered}"
-                     + (" --keep-failed" if args.keep_failed else ""))
+        drop_hint = f"uttg-evaluate dataset --root {args.root} --out {args.out} --drop-flagged {filtered}" + (
+            " --keep-failed" if args.keep_failed else ""
+        )
     files = write_report(report, dataset, args.out, drop_hint)
     summary = report.summary()
-    print(f"\n{summary['episodes']} episode(s) evaluated, {summary['readable']} readable, "
-          f"{summary['successes']} successful, {summary['flagged']} flagged")
+    print(
+        f"\n{summary['episodes']} episode(s) evaluated, {summary['readable']} readable, "
+        f"{summary['successes']} successful, {summary['flagged']} flagged"
+    )
     for index, reasons in sorted(report.flags.items()):
         print(f"  episode {index}: {'; '.join(reasons)}")
     print(f"Report: {files[1]} (+ {', '.join(p.name for p in files if p.suffix == '.png')}, report.json)")
@@ -77,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
         except FilteredCopyError as err:
             logger.error("%s", err)
             return 2
-        print(f"Filtered copy: {copy.root} ({len(copy.episode_map)} episode(s), {copy.frames} frames; dropped "
-              f"{copy.dropped}); it loads with LeRobotDataset(..., root={str(copy.root)!r}, video_backend='pyav')")
+        print(
+            f"Filtered copy: {copy.root} ({len(copy.episode_map)} episode(s), {copy.frames} frames; dropped "
+            f"{copy.dropped}); it loads with LeRobotDataset(..., root={str(copy.root)!r}, video_backend='pyav')"
+        )
     return code

@@ -23,34 +23,66 @@ DEFAULT_METHODS = "zoh,linear,ruckig,uttg-precise,uttg-rapid,uttg-precise+kf,utt
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("stream", help="re-sample a recorded stream, run methods, print metrics")
-    p.add_argument("--input", required=True, type=Path,
-                   help=".npz with timestamp (N,) and action (N, J) joint targets, or pose (N, [2,] 4, 4) "
-                        "[+ gripper (N, [2])] end-effector targets solved through IK; optional episode_index")
+    p.add_argument(
+        "--input",
+        required=True,
+        type=Path,
+        help=".npz with timestamp (N,) and action (N, J) joint targets, or pose (N, [2,] 4, 4) "
+        "[+ gripper (N, [2])] end-effector targets solved through IK; optional episode_index",
+    )
     p.add_argument("--robot", default="aloha", help="robot name (aloha, franka) or parameter file path")
-    p.add_argument("--condition", default="clean",
-                   help="input condition: clean, leader-usb (joints), phone-wifi, vr-wifi, vision-hand (poses "
-                        "through IK); the flags below override its numbers (docs/benchmarks.md)")
-    p.add_argument("--rate-in", type=rate, default=None,
-                   help="input rate the methods see [Hz]; default the condition's device rate, else 25; joint "
-                        "conditions at most the recording's own rate")
+    p.add_argument(
+        "--condition",
+        default="clean",
+        help="input condition: clean, leader-usb (joints), phone-wifi, vr-wifi, vision-hand (poses "
+        "through IK); the flags below override its numbers (docs/benchmarks.md)",
+    )
+    p.add_argument(
+        "--rate-in",
+        type=rate,
+        default=None,
+        help="input rate the methods see [Hz]; default the condition's device rate, else 25; joint "
+        "conditions at most the recording's own rate",
+    )
     p.add_argument("--rate-out", type=rate, default=200.0, help="output (servo) rate [Hz]; >= --rate-in")
     p.add_argument("--input-rate", type=rate, default=None, help="native rate when the file has no timestamp")
     p.add_argument("--methods", default=DEFAULT_METHODS, help="comma-separated; parameters as name:key=value")
     p.add_argument("--episodes", default=None, help="comma-separated episode positions (0-based), default all")
-    p.add_argument("--delay-ms", type=non_negative, default=None,
-                   help="constant delay from sample to method [ms]; replaces the condition's (clean: 0)")
-    p.add_argument("--jitter-ms", type=non_negative, default=0.0,
-                   help="clean only: uniform arrival jitter (+-) added to every input [ms]")
-    p.add_argument("--jitter", default=None,
-                   help="random extra delay: none | uniform:ms=W | lognormal:median=M:p99=P [ms]")
+    p.add_argument(
+        "--delay-ms",
+        type=non_negative,
+        default=None,
+        help="constant delay from sample to method [ms]; replaces the condition's (clean: 0)",
+    )
+    p.add_argument(
+        "--jitter-ms",
+        type=non_negative,
+        default=0.0,
+        help="clean only: uniform arrival jitter (+-) added to every input [ms]",
+    )
+    p.add_argument(
+        "--jitter", default=None, help="random extra delay: none | uniform:ms=W | lognormal:median=M:p99=P [ms]"
+    )
     p.add_argument("--loss", default=None, help="Gilbert-Elliott loss: RATE or RATE:MEAN_BURST (messages), e.g. 0.01:4")
-    p.add_argument("--stamps", choices=("sender", "arrival"), default=None,
-                   help="time stamps the method gets: the device's (sender) or the reader's clock on receipt")
-    p.add_argument("--noise-mrad", type=non_negative, default=None, help="joint conditions: Gaussian noise per arm joint")
+    p.add_argument(
+        "--stamps",
+        choices=("sender", "arrival"),
+        default=None,
+        help="time stamps the method gets: the device's (sender) or the reader's clock on receipt",
+    )
+    p.add_argument(
+        "--noise-mrad", type=non_negative, default=None, help="joint conditions: Gaussian noise per arm joint"
+    )
     p.add_argument("--noise-mm", type=non_negative, default=None, help="pose conditions: Gaussian noise per axis [mm]")
-    p.add_argument("--noise-deg", type=non_negative, default=None, help="pose conditions: rotation noise per axis [deg]")
-    p.add_argument("--seed", type=int, default=None,
-                   help="seed of the condition's random draws (default 0; clean's --jitter-ms keeps its per-episode seed)")
+    p.add_argument(
+        "--noise-deg", type=non_negative, default=None, help="pose conditions: rotation noise per axis [deg]"
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the condition's random draws (default 0; clean's --jitter-ms keeps its per-episode seed)",
+    )
     p.add_argument("--json", default=None, help="write the JSON result to this file ('-' = stdout)")
     p.add_argument("--plot", type=Path, default=None, help="PNG: reference, input and outputs for one joint")
     p.add_argument("--plot-joint", type=int, default=1, help="joint index for --plot")
@@ -93,9 +125,14 @@ def _condition(args: argparse.Namespace):
     from uttg_collect.evaluation.conditions import ConditionError, parse_loss, resolve_condition
     from uttg_collect.evaluation.conditions.network import parse_jitter
 
-    overrides: dict = {"noise_mrad": args.noise_mrad, "noise_mm": args.noise_mm, "noise_deg": args.noise_deg,
-                       "stamps": args.stamps, "seed": args.seed,
-                       "delay_s": None if args.delay_ms is None else args.delay_ms / 1000.0}
+    overrides: dict = {
+        "noise_mrad": args.noise_mrad,
+        "noise_mm": args.noise_mm,
+        "noise_deg": args.noise_deg,
+        "stamps": args.stamps,
+        "seed": args.seed,
+        "delay_s": None if args.delay_ms is None else args.delay_ms / 1000.0,
+    }
     if args.jitter is not None:
         try:
             overrides["jitter"] = parse_jitter(args.jitter)
@@ -105,8 +142,10 @@ def _condition(args: argparse.Namespace):
         overrides["loss"], overrides["loss_burst"] = parse_loss(args.loss)
     cond = resolve_condition(args.condition, **overrides)
     if args.jitter_ms and not cond.is_clean:
-        raise ConditionError(f"--jitter-ms is the clean stream's uniform +-jitter; with --condition {args.condition} "
-                             "or other condition flags give --jitter uniform:ms=W or --jitter lognormal:median=M:p99=P")
+        raise ConditionError(
+            f"--jitter-ms is the clean stream's uniform +-jitter; with --condition {args.condition} "
+            "or other condition flags give --jitter uniform:ms=W or --jitter lognormal:median=M:p99=P"
+        )
     return cond
 
 
@@ -149,12 +188,17 @@ def run(args: argparse.Namespace) -> int:
         check_npz("--input", args.input)
         wanted = _parse_episodes(args.episodes)
         pose_file = is_pose_file(args.input)
-        loaded = load_pose_stream(args.input, args.input_rate) if pose_file else load_joint_stream(args.input,
-                                                                                                 args.input_rate)
+        loaded = (
+            load_pose_stream(args.input, args.input_rate)
+            if pose_file
+            else load_joint_stream(args.input, args.input_rate)
+        )
         native = _native_rate(loaded)
         if cond.space == "joint" and rate_in > native * 1.001:
-            raise ConfigError(f"--rate-in {rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
-                              f"give at most {native:.4g}")
+            raise ConfigError(
+                f"--rate-in {rate_in:g} Hz is above the recording's own rate ({native:.4g} Hz); "
+                f"give at most {native:.4g}"
+            )
         prepared = prepare(robot, select_episodes(loaded, wanted), pose_file, cond, rate_in)
         episodes, inputs, truths, ik_summary = prepared.episodes, prepared.inputs, prepared.truths, prepared.summary
     except (UnknownMethodError, RecordingError, KinematicsError, ConfigError) as err:
@@ -170,9 +214,18 @@ def run(args: argparse.Namespace) -> int:
         return 2
     joints = np.asarray(robot.arm_indices)
     bench = benchmark(
-        episodes, methods, rate_in, args.rate_out, limits, joints,
-        delay_s, args.jitter_ms / 1000.0, progress=sys.stderr.isatty(),
-        groups=robot.actuator_groups, inputs=inputs, truths=truths,
+        episodes,
+        methods,
+        rate_in,
+        args.rate_out,
+        limits,
+        joints,
+        delay_s,
+        args.jitter_ms / 1000.0,
+        progress=sys.stderr.isatty(),
+        groups=robot.actuator_groups,
+        inputs=inputs,
+        truths=truths,
     )
     for result in bench.results.values():
         result.update(ik_summary)
@@ -210,8 +263,15 @@ def run(args: argparse.Namespace) -> int:
         ep = episodes[0]
         outs = {m: (bench.outputs[(m, ep.index)].times, bench.outputs[(m, ep.index)].positions) for m in methods}
         inp = bench.inputs[ep.index]
-        plot_stream(args.plot, ep.times, ep.values, inp.stamps, inp.values, outs, args.plot_joint,
-                    robot.action_names[args.plot_joint])
+        plot_stream(
+            args.plot,
+            ep.times,
+            ep.values,
+            inp.stamps,
+            inp.values,
+            outs,
+            args.plot_joint,
+            robot.action_names[args.plot_joint],
+        )
         log.info("plot written to %s", args.plot)
     return 0
-

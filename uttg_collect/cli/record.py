@@ -54,8 +54,17 @@ def _register_teleoperators() -> None:
     """Import LeRobot's teleoperator configs so ``--source.teleop.type`` knows their names."""
     import importlib
 
-    for name in ("so_leader", "koch_leader", "bi_so_leader", "omx_leader", "openarm_leader", "bi_openarm_leader",
-                 "homunculus", "gamepad", "keyboard"):
+    for name in (
+        "so_leader",
+        "koch_leader",
+        "bi_so_leader",
+        "omx_leader",
+        "openarm_leader",
+        "bi_openarm_leader",
+        "homunculus",
+        "gamepad",
+        "keyboard",
+    ):
         try:
             importlib.import_module(f"lerobot.teleoperators.{name}")
         except ImportError as err:  # an optional device SDK missing: that type just stays unavailable
@@ -132,10 +141,16 @@ def record(cfg) -> int:
                 if cfg.source.type == "replay" and getattr(cfg.source, "path", None):
                     check_npz("--source.path", cfg.source.path)
                 if cfg.generator.explicit:  # a custom spec: planned once (modes and presets are known good)
-                    _check_method(res.method, cfg.robot, getattr(cfg.source, "rate_hz", None) or 25.0,
-                                  cfg.generator.rate_out)
-                logger.info("uttg-record: %d episode(s) of %s from the %s source into %s; setting up the simulation",
-                            cfg.dataset.num_episodes, res.env, cfg.source.type, res.root)
+                    _check_method(
+                        res.method, cfg.robot, getattr(cfg.source, "rate_hz", None) or 25.0, cfg.generator.rate_out
+                    )
+                logger.info(
+                    "uttg-record: %d episode(s) of %s from the %s source into %s; setting up the simulation",
+                    cfg.dataset.num_episodes,
+                    res.env,
+                    cfg.source.type,
+                    res.root,
+                )
                 code = _record(cfg, res, events, run)
             except (ConfigError, UnknownMethodError, KinematicsError) as err:
                 print(f"uttg-record: {' '.join(str(err).split())}", file=sys.stderr)
@@ -172,8 +187,11 @@ class _Run:
         rig, self.rig = self.rig, None
         if recorder is not None:
             self.closed_recorder = recorder
-        for what, obj, method in (("key listener", listener, "stop"), ("dataset recorder", recorder, "close"),
-                                  ("simulation", rig, "close")):
+        for what, obj, method in (
+            ("key listener", listener, "stop"),
+            ("dataset recorder", recorder, "close"),
+            ("simulation", rig, "close"),
+        ):
             if obj is None:
                 continue
             try:
@@ -185,7 +203,9 @@ class _Run:
         """The end-of-run summary (also after an interrupt); returns the exit code."""
         summary = self.summary if self.summary is not None else getattr(self.session, "summary", None)
         res = self.res
-        interrupted = self.aborted or events.interrupted or (summary is not None and summary.stop_reason == "interrupted")
+        interrupted = (
+            self.aborted or events.interrupted or (summary is not None and summary.stop_reason == "interrupted")
+        )
         saved = list(summary.saved) if summary is not None else []
         in_dataset = getattr(self.closed_recorder, "next_index", None)
         stop = "aborted" if self.aborted else (summary.stop_reason if summary is not None else "interrupted")
@@ -204,8 +224,10 @@ class _Run:
             line += f"; stopped: {stop}"
         print(line)
         if in_dataset and _dataset_loads(res.repo_id, res.root):
-            print(f"  load it with LeRobotDataset({res.repo_id!r}, root={str(res.root.resolve())!r}, "
-                  "video_backend='pyav')")
+            print(
+                f"  load it with LeRobotDataset({res.repo_id!r}, root={str(res.root.resolve())!r}, "
+                "video_backend='pyav')"
+            )
         elif not in_dataset:
             print(f"  no episodes in it yet; `uttg-record --resume true --dataset.root {res.root}` adds some")
         if interrupted:
@@ -248,24 +270,50 @@ def _record(cfg, res, events, run: _Run) -> int | None:
 
     try:
         source = build_source(cfg.source, cfg.robot)
-        run.rig = rig = Rig(RigConfig(robot=cfg.robot, env=res.env, generator=cfg.generator, ik=cfg.ik,
-                                      fps=res.fps, cameras=tuple(res.cameras), width=res.width, height=res.height,
-                                      geom_groups=tuple(cfg.sim.geom_groups) if cfg.sim.geom_groups else None),
-                            source)
+        run.rig = rig = Rig(
+            RigConfig(
+                robot=cfg.robot,
+                env=res.env,
+                generator=cfg.generator,
+                ik=cfg.ik,
+                fps=res.fps,
+                cameras=tuple(res.cameras),
+                width=res.width,
+                height=res.height,
+                geom_groups=tuple(cfg.sim.geom_groups) if cfg.sim.geom_groups else None,
+            ),
+            source,
+        )
         choose_clock(res.clock, source.live, has_sim=True, source_name=cfg.source.type)  # the built source's say
         settings = SessionSettings(
-            num_episodes=cfg.dataset.num_episodes, episode_time_s=res.episode_time_s, seed=cfg.sim.seed,
-            clock=res.clock, task=res.task, progress=cfg.progress, save_empty=cfg.dataset.save_empty,
-            labels={**cfg.generator.labels(),
-                    "source": {"config": {"type": cfg.source.type, **_jsonable_config(cfg)["source"]}}},
+            num_episodes=cfg.dataset.num_episodes,
+            episode_time_s=res.episode_time_s,
+            seed=cfg.sim.seed,
+            clock=res.clock,
+            task=res.task,
+            progress=cfg.progress,
+            save_empty=cfg.dataset.save_empty,
+            labels={
+                **cfg.generator.labels(),
+                "source": {"config": {"type": cfg.source.type, **_jsonable_config(cfg)["source"]}},
+            },
         )
         clock = make_clock(res.clock)
         rig.open_source(clock.now)  # a device or port that fails is reported before any file is written
         spec = DatasetSpec(
-            repo_id=res.repo_id, root=res.root, fps=res.fps, robot_type=cfg.robot,
-            action_names=tuple(rig.robot.action_names), cameras=tuple(res.cameras), height=res.height,
-            width=res.width, task=res.task, video=cfg.dataset.video, vcodec=cfg.dataset.vcodec,
-            vpreset=cfg.dataset.vpreset)
+            repo_id=res.repo_id,
+            root=res.root,
+            fps=res.fps,
+            robot_type=cfg.robot,
+            action_names=tuple(rig.robot.action_names),
+            cameras=tuple(res.cameras),
+            height=res.height,
+            width=res.width,
+            task=res.task,
+            video=cfg.dataset.video,
+            vcodec=cfg.dataset.vcodec,
+            vpreset=cfg.dataset.vpreset,
+        )
         names = tuple(rig.robot.action_names)
     except (SourceError, RigError, UnknownMethodError, KinematicsError, EnvError, ValueError, OSError) as err:
         print(f"uttg-record: {' '.join(str(err).split()) or type(err).__name__}", file=sys.stderr)
@@ -279,17 +327,37 @@ def _record(cfg, res, events, run: _Run) -> int | None:
             from uttg_collect.pipeline.recorder_process import RecorderProcess
 
             recorder = run.recorder = RecorderProcess(
-                res.env, res.cameras, rig.render_config, spec, resume=cfg.resume,
-                display_names=names if cfg.display_data else None, nq=rig.env.model.nq)
+                res.env,
+                res.cameras,
+                rig.render_config,
+                spec,
+                resume=cfg.resume,
+                display_names=names if cfg.display_data else None,
+                nq=rig.env.model.nq,
+            )
         else:
             recorder = run.recorder = DatasetRecorder(spec, resume=cfg.resume)
             display = make_display(cfg.display_data, names)
-        recorder.record_session({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "resume": cfg.resume,
-                                 "first_episode": recorder.next_index, "config": _jsonable_config(cfg),
-                                 **rig.describe()})
-        logger.info("recording %d episode(s) of %s with %s (%s clock, %s in -> %g Hz out, %d fps) into %s",
-                    cfg.dataset.num_episodes, res.env, source.name, res.clock, f"{source.nominal_rate:g} Hz",
-                    cfg.generator.rate_out, res.fps, res.root)
+        recorder.record_session(
+            {
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                "resume": cfg.resume,
+                "first_episode": recorder.next_index,
+                "config": _jsonable_config(cfg),
+                **rig.describe(),
+            }
+        )
+        logger.info(
+            "recording %d episode(s) of %s with %s (%s clock, %s in -> %g Hz out, %d fps) into %s",
+            cfg.dataset.num_episodes,
+            res.env,
+            source.name,
+            res.clock,
+            f"{source.nominal_rate:g} Hz",
+            cfg.generator.rate_out,
+            res.fps,
+            res.root,
+        )
         run.listener = start_keyboard(events)
         run.session = RecordingSession(rig, settings, recorder, events, display, clock=clock)
         run.summary = run.session.run()

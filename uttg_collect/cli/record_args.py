@@ -43,8 +43,10 @@ FALLBACK_HELP = {
     "source.base_from_leader_rpy": "fk mapping: leader base orientation in the robot base frame [rad]",
     "source.calibrate": "run the teleoperator's calibration when connecting",
 }
-TELEOP_HELP = ("LeRobot teleoperator type (so101_leader, koch_leader, ...); its own fields follow as "
-               "--source.teleop.<field>, e.g. --source.teleop.port /dev/ttyACM0 --source.teleop.id my_leader")
+TELEOP_HELP = (
+    "LeRobot teleoperator type (so101_leader, koch_leader, ...); its own fields follow as "
+    "--source.teleop.<field>, e.g. --source.teleop.port /dev/ttyACM0 --source.teleop.id my_leader"
+)
 CONFIG_FLAGS = ("--config", "--config_path")
 
 
@@ -61,7 +63,11 @@ class Option:
 
 def _unwrap_optional(tp: Any) -> tuple[Any, bool]:
     args = typing.get_args(tp)
-    if args and type(None) in args and typing.get_origin(tp) in (typing.Union, getattr(__import__("types"), "UnionType")):
+    if (
+        args
+        and type(None) in args
+        and typing.get_origin(tp) in (typing.Union, getattr(__import__("types"), "UnionType"))
+    ):
         rest = [a for a in args if a is not type(None)]
         return (rest[0] if len(rest) == 1 else typing.Union[tuple(rest)]), True
     return tp, False
@@ -111,8 +117,17 @@ def _walk(cls: type, prefix: str, group: str, out: list[Option]) -> None:
         elif _is_choice(tp):
             choices = tp.get_known_choices()
             default_name = next((n for n, c in choices.items() if type(default) is c), None)
-            out.append(Option(flag + ".type", " | ".join(choices), default_name,
-                              f"which {f.name} (the options of each type follow)", False, False, group))
+            out.append(
+                Option(
+                    flag + ".type",
+                    " | ".join(choices),
+                    default_name,
+                    f"which {f.name} (the options of each type follow)",
+                    False,
+                    False,
+                    group,
+                )
+            )
             for name, choice in choices.items():
                 doc = " ".join((choice.__doc__ or "").replace("``", "").split()).rstrip(".")
                 _walk(choice, flag + ".", f"--{flag}.type {name}" + (f" ({doc})" if doc else ""), out)
@@ -147,11 +162,15 @@ def _fmt_default(value: Any) -> str:
 
 
 def help_text(description: str) -> str:
-    lines = ["usage: uttg-record [--config FILE.yaml] [--OPTION VALUE | --OPTION=VALUE ...]", "",
-             description.replace("``", "").strip(), "",
-             "Options (YAML keys in a --config file are the same names, nested: dataset: {fps: 30}):",
-             "  -h, --help  show this help and exit",
-             "  --config FILE.yaml  preset to load first (also --config_path); flags override it"]
+    lines = [
+        "usage: uttg-record [--config FILE.yaml] [--OPTION VALUE | --OPTION=VALUE ...]",
+        "",
+        description.replace("``", "").strip(),
+        "",
+        "Options (YAML keys in a --config file are the same names, nested: dataset: {fps: 30}):",
+        "  -h, --help  show this help and exit",
+        "  --config FILE.yaml  preset to load first (also --config_path); flags override it",
+    ]
     opts = options()
     width = min(44, max(len(o.flag) + len(o.kind) + 5 for o in opts))
     groups: dict[str, list[Option]] = {}
@@ -161,8 +180,13 @@ def help_text(description: str) -> str:
         lines.extend(["", f"{group}:" if group else "general:"])
         for opt in members:
             lines.append(_option_line(opt, width))
-    lines.extend(["", "Exit codes: 0 done, 2 bad configuration (one line on stderr, nothing written), "
-                      "1 dataset write error, 130 interrupted (SIGINT/SIGTERM; saved episodes kept)."])
+    lines.extend(
+        [
+            "",
+            "Exit codes: 0 done, 2 bad configuration (one line on stderr, nothing written), "
+            "1 dataset write error, 130 interrupted (SIGINT/SIGTERM; saved episodes kept).",
+        ]
+    )
     return "\n".join(lines) + "\n"
 
 
@@ -264,8 +288,10 @@ def read_config_file(flag: str, path: str) -> str:
         problem = getattr(err, "problem", None) or str(err).splitlines()[0]
         raise ConfigError(f"{flag} {path}: not valid YAML: {problem}{where}") from err
     if data is not None and not isinstance(data, dict):
-        raise ConfigError(f"{flag} {path}: the top level must be a mapping of options (robot: ..., dataset: ...), "
-                          f"got a {type(data).__name__}")
+        raise ConfigError(
+            f"{flag} {path}: the top level must be a mapping of options (robot: ..., dataset: ...), "
+            f"got a {type(data).__name__}"
+        )
     return text
 
 
@@ -278,7 +304,7 @@ def _source_owners(args: list[str]) -> dict[str, list[str]]:
     for arg in args:
         if not arg.startswith("--source."):
             continue
-        field = arg[len("--source."):].partition("=")[0].split(".")[0]
+        field = arg[len("--source.") :].partition("=")[0].split(".")[0]
         if field == "type":
             return {}
         types = [n for n, c in choices.items() if field in {f.name for f in dataclasses.fields(c)}]
@@ -311,8 +337,11 @@ def draccus_message(err: BaseException, args: list[str] | None = None) -> str:
     if text.startswith("Expected a dict with a 'type' key"):
         owners = _source_owners(args or [])
         if owners:
-            return "; ".join(f"--{flag} is an option of --source.type {' or '.join(types)}, not of the default "
-                             f"scripted source: add --source.type {types[0]}" for flag, types in owners.items())
+            return "; ".join(
+                f"--{flag} is an option of --source.type {' or '.join(types)}, not of the default "
+                f"scripted source: add --source.type {types[0]}"
+                for flag, types in owners.items()
+            )
         return f"{text}; an option of another source type? set --source.type first (see uttg-record --help)"
     if text.startswith("argument "):
         return text.replace("argument ", "", 1)

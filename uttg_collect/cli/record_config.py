@@ -121,8 +121,13 @@ def _positive(value: float | None, flag: str, unit: str = "", nullable: bool = T
     """``None`` passes (the default applies) when ``nullable``; anything else must be a finite number > 0."""
     if value is None and nullable:
         return
-    if (value is None or isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
-            or value <= 0):
+    if (
+        value is None
+        or isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or value <= 0
+    ):
         either = " (or null for the default)" if nullable else ""
         raise RecordConfigError(f"{flag} must be a number > 0{unit}{either}, got {value!r}")
 
@@ -169,13 +174,16 @@ def check_robot(cfg: RecordConfig) -> tuple[str, RobotDefaults]:
         if Path(cfg.robot).expanduser().is_file():
             raise RecordConfigError(f"--robot {cfg.robot}: {err}") from None
         robots = ", ".join(sorted(simulated()))
-        raise RecordConfigError(f"--robot {cfg.robot!r} is not a known robot; robots with a simulation: {robots}") \
-            from None
+        raise RecordConfigError(
+            f"--robot {cfg.robot!r} is not a known robot; robots with a simulation: {robots}"
+        ) from None
     env = cfg.env or defaults.env
     if env is None:
         known = ", ".join(sorted(set(simulated().values())))
-        raise RecordConfigError(f"--robot {cfg.robot!r} has no default simulation (no defaults.env in its file); "
-                                f"pass --env (one of {known})")
+        raise RecordConfigError(
+            f"--robot {cfg.robot!r} has no default simulation (no defaults.env in its file); "
+            f"pass --env (one of {known})"
+        )
     return env, defaults
 
 
@@ -192,8 +200,10 @@ def resolve(cfg: RecordConfig, live_source: bool | None = None) -> Resolved:
     if ds.root:
         root = Path(ds.root).expanduser()
         if not cfg.resume and root.exists() and (not root.is_dir() or any(root.iterdir())):
-            raise RecordConfigError(f"--dataset.root {ds.root} already exists; pass --resume true to repair and "
-                                    "continue it, or choose another --dataset.root")
+            raise RecordConfigError(
+                f"--dataset.root {ds.root} already exists; pass --resume true to repair and "
+                "continue it, or choose another --dataset.root"
+            )
     elif cfg.resume:
         raise RecordConfigError("--resume true needs --dataset.root (the dataset to continue)")
     else:
@@ -201,9 +211,16 @@ def resolve(cfg: RecordConfig, live_source: bool | None = None) -> Resolved:
     fps = ds.fps if ds.fps is not None else defaults.fps
     time_s = ds.episode_time_s if ds.episode_time_s is not None else defaults.episode_time_s
     return Resolved(
-        robot=cfg.robot, env=env, method=method, clock=clock, fps=int(fps),
+        robot=cfg.robot,
+        env=env,
+        method=method,
+        clock=clock,
+        fps=int(fps),
         cameras=list(cfg.sim.cameras if cfg.sim.cameras is not None else defaults.cameras),
         width=int(cfg.sim.width if cfg.sim.width is not None else defaults.width),
         height=int(cfg.sim.height if cfg.sim.height is not None else defaults.height),
-        episode_time_s=float(time_s), task=ds.single_task or defaults.task, repo_id=repo_id, root=root,
+        episode_time_s=float(time_s),
+        task=ds.single_task or defaults.task,
+        repo_id=repo_id,
+        root=root,
     )

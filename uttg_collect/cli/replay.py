@@ -34,27 +34,44 @@ def build_parser() -> argparse.ArgumentParser:
     from uttg_collect.cli.common import OneLineParser
     from uttg_collect.cli.common import rate as _positive
 
-    parser = OneLineParser(prog="uttg-replay", description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog="\n".join(__doc__.splitlines()[2:]))
+    parser = OneLineParser(
+        prog="uttg-replay",
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n".join(__doc__.splitlines()[2:]),
+    )
     parser.add_argument("--root", required=True, type=Path, help="dataset root written by uttg-record")
     parser.add_argument("--episode", type=int, default=0, help="episode index (default 0)")
-    parser.add_argument("--source", choices=("action", "command", "input"), default="action",
-                        help="action: dataset action column; command: stored output-rate stream; input: raw "
-                             "operator input re-run through --method/--rate-in (default action)")
-    parser.add_argument("--method", help="input: method spec (zoh, linear, uttg-smooth, uttg-rapid:mu=0.3, ...); "
-                                         "default the recorded one")
+    parser.add_argument(
+        "--source",
+        choices=("action", "command", "input"),
+        default="action",
+        help="action: dataset action column; command: stored output-rate stream; input: raw "
+        "operator input re-run through --method/--rate-in (default action)",
+    )
+    parser.add_argument(
+        "--method",
+        help="input: method spec (zoh, linear, uttg-smooth, uttg-rapid:mu=0.3, ...); default the recorded one",
+    )
     parser.add_argument("--rate-in", type=_positive, help="input: re-sample the operator input to this rate [Hz]")
     parser.add_argument("--rate-out", type=_positive, help="output (servo) rate [Hz]; default the recorded one")
-    parser.add_argument("--hold", action="store_true",
-                        help="action: hold each frame's action until the next (lerobot-replay) instead of "
-                             "interpolating linearly at the output rate")
+    parser.add_argument(
+        "--hold",
+        action="store_true",
+        help="action: hold each frame's action until the next (lerobot-replay) instead of "
+        "interpolating linearly at the output rate",
+    )
     parser.add_argument("--video", type=Path, help="write an MP4 of the replay (H.264, dataset fps)")
     parser.add_argument("--camera", help="camera for --video (default the first recorded camera)")
     parser.add_argument("--video-size", type=_size, help="WxH for --video (default the recorded image size)")
     parser.add_argument("--json", help="write the report as JSON to this file ('-' = stdout)")
-    parser.add_argument("--log-level", default="INFO", type=str.upper,
-                        choices=("DEBUG", "INFO", "WARNING", "ERROR"), help="log level (default INFO)")
+    parser.add_argument(
+        "--log-level",
+        default="INFO",
+        type=str.upper,
+        choices=("DEBUG", "INFO", "WARNING", "ERROR"),
+        help="log level (default INFO)",
+    )
     return parser
 
 
@@ -67,13 +84,19 @@ def _print_summary(report) -> None:
     else:
         what = f"operator input through {report.method} ({report.rate_in:g} Hz in, {report.rate_out:g} Hz out)"
     print(f"\nEpisode {report.episode} of {report.root} in {report.env}: {what}")
-    print(f"  task success: recorded {rec.get('success')} (reward {rec.get('max_reward')}), "
-          f"replayed {rep['success']} (reward {rep['max_reward']:g}); {rep['frames']} frames, {rep['reason']}")
-    for label, dev in (("measured state vs observation.state", report.state_deviation),
-                       ("command vs recorded action", report.action_deviation)):
+    print(
+        f"  task success: recorded {rec.get('success')} (reward {rec.get('max_reward')}), "
+        f"replayed {rep['success']} (reward {rep['max_reward']:g}); {rep['frames']} frames, {rep['reason']}"
+    )
+    for label, dev in (
+        ("measured state vs observation.state", report.state_deviation),
+        ("command vs recorded action", report.action_deviation),
+    ):
         if "rms_arm" in dev:
-            print(f"  {label}: arm RMS {1e3 * dev['rms_arm']:.2f} mrad, max {1e3 * dev['max_arm']:.2f} mrad "
-                  f"({dev['worst_arm_joint']}), over {dev['frames_compared']} frames")
+            print(
+                f"  {label}: arm RMS {1e3 * dev['rms_arm']:.2f} mrad, max {1e3 * dev['max_arm']:.2f} mrad "
+                f"({dev['worst_arm_joint']}), over {dev['frames_compared']} frames"
+            )
     if report.source == "input" and report.command_metrics:
         new, old = report.command_metrics, report.recorded_metrics
         for key, unit in (("mav", "rad/s²"), ("jerk_rms", "rad/s³"), ("latency_ms", "ms")):
@@ -101,9 +124,16 @@ def main(argv: list[str] | None = None) -> int:
     from uttg_collect.replay.replay_episode import ReplayOptions, replay_episode
     from uttg_collect.sources.base import SourceError
 
-    options = ReplayOptions(source=args.source, method=args.method, rate_in=args.rate_in, rate_out=args.rate_out,
-                            interpolate=not args.hold, video=args.video, camera=args.camera,
-                            video_size=args.video_size)
+    options = ReplayOptions(
+        source=args.source,
+        method=args.method,
+        rate_in=args.rate_in,
+        rate_out=args.rate_out,
+        interpolate=not args.hold,
+        video=args.video,
+        camera=args.camera,
+        video_size=args.video_size,
+    )
     if args.source != "input" and (args.method or args.rate_in):
         return fail("uttg-replay", "--method and --rate-in apply to --source input only")
     if args.episode < 0:

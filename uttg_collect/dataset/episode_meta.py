@@ -78,8 +78,10 @@ class EpisodeMeta:
                 raise EpisodeMetaError(f"schema {schema!r} is not an episode record ({SCHEMA_NAME}/N)")
             version = int(number)
             if version > VERSION:
-                raise EpisodeMetaError(f"episode record version {version} is newer than this uttg_collect "
-                                       f"reads ({VERSION}); update uttg_collect")
+                raise EpisodeMetaError(
+                    f"episode record version {version} is newer than this uttg_collect "
+                    f"reads ({VERSION}); update uttg_collect"
+                )
         known = {f.name for f in fields(cls)} - {"version", "extra"}
         values = {k: data.pop(k) for k in list(data) if k in known}
         return cls(**values, version=version, extra=data)

@@ -48,8 +48,10 @@ class RepairReport:
     def summary(self) -> str:
         if not self.changed:
             return f"{self.root}: clean, {self.episodes} episode(s), {self.frames} frame(s)"
-        return (f"{self.root}: repaired to {self.episodes} episode(s), {self.frames} frame(s); dropped episodes "
-                f"{self.dropped_episodes or 'none'}; removed {len(self.removed)} file(s)")
+        return (
+            f"{self.root}: repaired to {self.episodes} episode(s), {self.frames} frame(s); dropped episodes "
+            f"{self.dropped_episodes or 'none'}; removed {len(self.removed)} file(s)"
+        )
 
 
 def _load_info(root: Path, report: RepairReport) -> dict:
@@ -61,8 +63,10 @@ def _load_info(root: Path, report: RepairReport) -> dict:
             logger.warning("%s was unreadable; restored it from the last complete save", path)
             report.rewrote_info = True
             return json.loads(path.read_text(encoding="utf-8"))
-    raise DatasetRecoveryError(f"{path} is missing or unreadable and there is no backup: {root} is not a "
-                               "recoverable dataset (delete it or choose another --dataset.root)")
+    raise DatasetRecoveryError(
+        f"{path} is missing or unreadable and there is no backup: {root} is not a "
+        "recoverable dataset (delete it or choose another --dataset.root)"
+    )
 
 
 def _episode_rows(root: Path, report: RepairReport) -> tuple[dict[int, dict], dict[int, Path]]:
@@ -109,8 +113,9 @@ def _data_path(info: dict, row: dict) -> str:
 
 
 def _video_path(info: dict, key: str, row: dict) -> str:
-    return info["video_path"].format(video_key=key, chunk_index=row[f"videos/{key}/chunk_index"],
-                                     file_index=row[f"videos/{key}/file_index"])
+    return info["video_path"].format(
+        video_key=key, chunk_index=row[f"videos/{key}/chunk_index"], file_index=row[f"videos/{key}/file_index"]
+    )
 
 
 def _episode_ok(root: Path, info: dict, row: dict, video_keys: list[str]) -> bool:
@@ -133,7 +138,7 @@ def _aggregate_stats(rows: list[dict]) -> dict | None:
         stats: dict[str, dict[str, np.ndarray]] = {}
         for key, value in row.items():
             if key.startswith("stats/") and value is not None:
-                feature, stat = key[len("stats/"):].rsplit("/", 1)
+                feature, stat = key[len("stats/") :].rsplit("/", 1)
                 stats.setdefault(feature, {})[stat] = np.asarray(value)
         per_episode.append(stats)
     return aggregate_stats(per_episode) if per_episode else None

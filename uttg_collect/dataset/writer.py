@@ -115,10 +115,17 @@ class DatasetRecorder:
 
         try:
             ds = UttgLeRobotDataset.create(
-                self.spec.repo_id, self.spec.fps, self.spec.features, root=self.root,
-                robot_type=self.spec.robot_type, use_videos=self.spec.video, video_backend="pyav",
-                rgb_encoder=self._encoder, streaming_encoding=bool(self._encoder),
-                encoder_queue_maxsize=self.spec.encoder_queue, encoder_threads=self.spec.encoder_threads,
+                self.spec.repo_id,
+                self.spec.fps,
+                self.spec.features,
+                root=self.root,
+                robot_type=self.spec.robot_type,
+                use_videos=self.spec.video,
+                video_backend="pyav",
+                rgb_encoder=self._encoder,
+                streaming_encoding=bool(self._encoder),
+                encoder_queue_maxsize=self.spec.encoder_queue,
+                encoder_threads=self.spec.encoder_threads,
                 metadata_buffer_size=1,
             )
         except OSError as err:
@@ -130,8 +137,12 @@ class DatasetRecorder:
         from uttg_collect.dataset.streaming import UttgLeRobotDataset
 
         return UttgLeRobotDataset.resume(
-            self.spec.repo_id, root=self.root, video_backend="pyav", rgb_encoder=self._encoder,
-            streaming_encoding=bool(self._encoder), encoder_queue_maxsize=self.spec.encoder_queue,
+            self.spec.repo_id,
+            root=self.root,
+            video_backend="pyav",
+            rgb_encoder=self._encoder,
+            streaming_encoding=bool(self._encoder),
+            encoder_queue_maxsize=self.spec.encoder_queue,
             encoder_threads=self.spec.encoder_threads,
         )
 
@@ -157,8 +168,11 @@ class DatasetRecorder:
             problems.append(f"fps {info.get('fps')} != {self.spec.fps}")
         if info.get("robot_type") != self.spec.robot_type:
             problems.append(f"robot {info.get('robot_type')!r} != {self.spec.robot_type!r}")
-        theirs = {k: (tuple(v.get("shape", ())), v.get("dtype"), v.get("names"))
-                  for k, v in info.get("features", {}).items() if k in (STATE, ACTION) or k.startswith("observation.")}
+        theirs = {
+            k: (tuple(v.get("shape", ())), v.get("dtype"), v.get("names"))
+            for k, v in info.get("features", {}).items()
+            if k in (STATE, ACTION) or k.startswith("observation.")
+        }
         ours = {k: (tuple(v["shape"]), v["dtype"], v["names"]) for k, v in self.spec.features.items()}
         if theirs != ours:
             problems.append(f"features {sorted(theirs)} (shapes/names) != {sorted(ours)}")
@@ -181,8 +195,9 @@ class DatasetRecorder:
             self._ds.add_frame(entry)
         except (OSError, RuntimeError) as err:
             self._abandon()
-            raise _write_error(self.spec, f"writing frame {frame.index} of episode {self.next_index}", err,
-                               self.next_index) from err
+            raise _write_error(
+                self.spec, f"writing frame {frame.index} of episode {self.next_index}", err, self.next_index
+            ) from err
         self._frames_in_episode += 1
 
     @property

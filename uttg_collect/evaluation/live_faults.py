@@ -74,18 +74,23 @@ def freeze_randomly(pid: int, seed: int, stop: threading.Event, pauses: list[flo
         pauses.append(pause)
 
 
-def run_with_faults(method: str, seconds: float, seed: int, faults: bool = True,
-                    robot: str = "aloha") -> tuple[EpisodeResult, Rig, list[float]]:
+def run_with_faults(
+    method: str, seconds: float, seed: int, faults: bool = True, robot: str = "aloha"
+) -> tuple[EpisodeResult, Rig, list[float]]:
     """One live episode of :class:`FastOperator` with the planner frozen at random (``faults``); returns the
     result, the (closed) rig and the pauses."""
     clock = WallClock()
-    rig = Rig(RigConfig(robot=robot, generator=GeneratorSettings(method=method, watchdog_s=1.0), cameras=()), FastOperator(load_robot(robot)))
+    rig = Rig(
+        RigConfig(robot=robot, generator=GeneratorSettings(method=method, watchdog_s=1.0), cameras=()),
+        FastOperator(load_robot(robot)),
+    )
     rig.open_source(clock.now)
     stop = threading.Event()
     pauses: list[float] = []
     try:
-        freezer = threading.Thread(target=freeze_randomly, args=(rig.planner_process().pid, seed, stop, pauses),
-                                   daemon=True)
+        freezer = threading.Thread(
+            target=freeze_randomly, args=(rig.planner_process().pid, seed, stop, pauses), daemon=True
+        )
         if faults:
             freezer.start()
         try:

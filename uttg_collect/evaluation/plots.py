@@ -75,8 +75,15 @@ def plot_pareto(
     singles = [(name, p) for name, p in points.items() if not name.startswith("oneeuro")]  # One Euro: curves
     for k, (name, (lat, mav)) in enumerate(singles):
         star = name in marked
-        ax.plot([lat], [mav], "*" if star else "s", ms=14 if star else 7, label=name, zorder=5,
-                color=f"C{(k + len(curves)) % 10}")
+        ax.plot(
+            [lat],
+            [mav],
+            "*" if star else "s",
+            ms=14 if star else 7,
+            label=name,
+            zorder=5,
+            color=f"C{(k + len(curves)) % 10}",
+        )
         ax.annotate(name, (lat, mav), textcoords="offset points", xytext=(6, 4 if k % 2 else -11), fontsize=8)
     ax.set_yscale("log")
     ax.set_xlabel("latency [ms]")

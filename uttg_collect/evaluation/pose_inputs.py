@@ -54,7 +54,9 @@ def load_pose_stream(path: str | Path, input_rate: float | None = None) -> list[
     return episodes
 
 
-def solve_episodes(robot, episodes: list[PoseEpisode], rate_in: float) -> tuple[list[Episode], dict[int, InputStream], dict]:
+def solve_episodes(
+    robot, episodes: list[PoseEpisode], rate_in: float
+) -> tuple[list[Episode], dict[int, InputStream], dict]:
     """IK of each episode at native rate (reference) and at ``rate_in`` (what the methods see)."""
     from uttg_collect.kinematics.ik import PoseIK
     from uttg_collect.kinematics.pose_stream import solve_pose_stream
@@ -67,7 +69,9 @@ def solve_episodes(robot, episodes: list[PoseEpisode], rate_in: float) -> tuple[
         stamps = np.arange(ep.times[0], ep.times[-1] + 1e-9, 1.0 / rate_in)
         pick = np.searchsorted(ep.times, stamps + 1e-3 * native_dt, side="right") - 1
         grip = None if ep.gripper is None else ep.gripper[pick]
-        sol = solve_pose_stream(PoseIK(robot, dt=1.0 / rate_in), ep.times[pick], ep.poses[pick], grip, robot.home_action)
+        sol = solve_pose_stream(
+            PoseIK(robot, dt=1.0 / rate_in), ep.times[pick], ep.poses[pick], grip, robot.home_action
+        )
         inputs[ep.index] = InputStream(stamps=sol.timestamp, arrivals=sol.timestamp.copy(), values=sol.action)
         pos.append(sol.pos_err_mm)
         rot.append(sol.rot_err_deg)

@@ -132,8 +132,9 @@ def score_run(
     ref_mask = (ref_t >= lo) & (ref_t + MAX_LAG_S <= hi)
     out_t, r_t, r_q = run.times[in_window], ref_t[ref_mask], ref_q[ref_mask][:, joints]
     lat = metrics.latency(out_t, y, r_t, r_q, max_lag=MAX_LAG_S)
-    feasible = metrics.feasible_samples(ref_t, ref_q[:, joints], limits.velocity[joints],
-                                        limits.acceleration[joints])[ref_mask]
+    feasible = metrics.feasible_samples(ref_t, ref_q[:, joints], limits.velocity[joints], limits.acceleration[joints])[
+        ref_mask
+    ]
     return EpisodeScore(
         mav=metrics.mav(y, dt),
         jerk_rms=metrics.jerk_rms(y, dt),
@@ -150,6 +151,7 @@ def score_run(
 
 def summarize(scores: list[EpisodeScore], plan_seconds: list[np.ndarray], episodes: list[int]) -> dict:
     """The JSON record of one method: means over episodes, sums of counts, plan-time statistics."""
+
     def mean(key: str) -> float:
         return float(np.mean([getattr(s, key) for s in scores]))
 
@@ -181,8 +183,10 @@ def check_rates(rate_in: float, rate_out: float, delay_s: float = 0.0, jitter_s:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
             raise ConfigError(f"{flag} must be a rate in Hz > 0, got {value!r}")
     if rate_out < rate_in:
-        raise ConfigError(f"--rate-out {rate_out:g} Hz is below --rate-in {rate_in:g} Hz; the output (servo) rate "
-                          "must be at least the input rate")
+        raise ConfigError(
+            f"--rate-out {rate_out:g} Hz is below --rate-in {rate_in:g} Hz; the output (servo) rate "
+            "must be at least the input rate"
+        )
     for flag, value in (("--delay-ms", delay_s), ("--jitter-ms", jitter_s)):
         if not (math.isfinite(value) and value >= 0):
             raise ConfigError(f"{flag} must be a number >= 0, got {value * 1000.0!r}")

@@ -27,8 +27,10 @@ class ForwardKinematics:
         self._tcp = np.stack([ee.tcp_offset for ee in robot.end_effectors])
         base_id = self._frame_id(robot.base_frame)
         if robot.urdf_info.supporting_joints(robot.base_frame):
-            raise RobotConfigError(f"{robot.source_path}: key 'base_frame': '{robot.base_frame}' is moved by joints; "
-                                   f"pose targets need a fixed base frame (use the URDF root link)")
+            raise RobotConfigError(
+                f"{robot.source_path}: key 'base_frame': '{robot.base_frame}' is moved by joints; "
+                f"pose targets need a fixed base frame (use the URDF root link)"
+            )
         pin.framesForwardKinematics(self.model, self.data, pin.neutral(self.model))
         self.world_T_base = self.data.oMf[base_id].homogeneous.copy()
         self.base_T_world = np.linalg.inv(self.world_T_base)

@@ -98,8 +98,7 @@ class PoseIK:
         needed = {j for ee in robot.end_effectors for j in robot.urdf_info.supporting_joints(ee.frame)}
         locked = {n for n, free in zip(robot.joint_names, self._free) if not free and n not in needed}
         # fingers/passive joints that move no IK frame leave the model (masked DOFs still cost QP time)
-        self._placo = placo.RobotWrapper("", placo.Flags.ignore_collisions,
-                                         lock_joints(robot.kinematic_urdf(), locked))
+        self._placo = placo.RobotWrapper("", placo.Flags.ignore_collisions, lock_joints(robot.kinematic_urdf(), locked))
         self._model_cols = np.array([k for k, n in enumerate(robot.joint_names) if n not in locked])
         self._idx = np.array([self._placo.get_joint_offset(robot.joint_names[k]) for k in self._model_cols])
         for k in self._model_cols:
@@ -120,9 +119,10 @@ class PoseIK:
             try:
                 task = self._solver.add_frame_task(ee.frame, np.eye(4))
             except (RuntimeError, ValueError) as exc:
-                raise RobotConfigError(f"{robot.source_path}: end effector '{ee.name}': PlaCo cannot use frame "
-                                       f"'{ee.frame}' ({exc}); rename the URDF joint or link that shares its name"
-                                       ) from exc
+                raise RobotConfigError(
+                    f"{robot.source_path}: end effector '{ee.name}': PlaCo cannot use frame "
+                    f"'{ee.frame}' ({exc}); rename the URDF joint or link that shares its name"
+                ) from exc
             task.configure(f"ee_{ee.name}", "soft", position_weight, orientation_weight)
             self._tasks.append(task)
         if posture_weight is None:  # only redundant arms have a null space to steer; elsewhere it only biases
@@ -171,8 +171,10 @@ class PoseIK:
         if arr.shape == (4, 4) and n == 1:
             arr = arr[None]
         if arr.shape != (n, 4, 4):
-            raise InvalidPoseError(f"targets: expected shape ({n}, 4, 4) for end effectors "
-                                   f"{[e.name for e in self.robot.end_effectors]}, got {arr.shape}")
+            raise InvalidPoseError(
+                f"targets: expected shape ({n}, 4, 4) for end effectors "
+                f"{[e.name for e in self.robot.end_effectors]}, got {arr.shape}"
+            )
         return validate_poses(arr, self._target_names)
 
     def solve(self, targets: np.ndarray, dt: float | None = None, gripper: np.ndarray | None = None) -> IkResult:

@@ -28,23 +28,23 @@ GRIPPER_VEL_SOURCE = "urdf: finger velocity / stroke"
 
 SECTION_COMMENTS = {
     "urdf": "URDF file: relative to this file, absolute, or package://NAME/... (ROS_PACKAGE_PATH, cmeel wheels,\n"
-            "Python packages are searched).",
+    "Python packages are searched).",
     "base_frame": "Frame in which pose targets (4x4) are expressed.",
     "max_vel_factor": "Scale factors applied to every velocity / acceleration / jerk limit\n"
-                      "(UTTG's maxVelFactor / maxAccFactor / maxJerkFactor).",
+    "(UTTG's maxVelFactor / maxAccFactor / maxJerkFactor).",
     "joints": "Every movable URDF joint, in URDF order (checked on load). lower/upper/velocity come from the URDF\n"
-              "(SI: rad, m, rad/s, m/s; you may tighten them, never widen). URDFs have no acceleration/jerk limits:\n"
-              "each value says where it comes from ('default: ...' = uttg-config's placeholder, replace it with the\n"
-              "vendor's value when known).",
+    "(SI: rad, m, rad/s, m/s; you may tighten them, never widen). URDFs have no acceleration/jerk limits:\n"
+    "each value says where it comes from ('default: ...' = uttg-config's placeholder, replace it with the\n"
+    "vendor's value when known).",
     "grippers": "Each gripper is one normalized action value g (0 closed .. 1 open):\n"
-                "joint k = closed[k] + g * (open[k] - closed[k]).\n"
-                "Its limits are in normalized units (1/s, 1/s^2, 1/s^3).",
+    "joint k = closed[k] + g * (open[k] - closed[k]).\n"
+    "Its limits are in normalized units (1/s, 1/s^2, 1/s^3).",
     "action": "The action vector, in order: an arm joint (URDF name) or a gripper.",
     "end_effectors": "IK targets: a URDF frame plus a TCP offset (xyz in m, rpy in rad) in that frame.",
     "home": "Home configuration, per action name (grippers normalized).",
     "passive": "Movable joints that are not in the action: held at these positions.",
     "defaults": "What uttg-record, the LeRobot plugin, uttg-replay and uttg-evaluate use unless told otherwise\n"
-                "(add env: NAME once the robot has a simulation).",
+    "(add env: NAME once the robot has a simulation).",
 }
 
 
@@ -79,8 +79,9 @@ def _slug(text: str) -> str:
 def _leaf_frame(info: UrdfInfo, not_arm: set[str]) -> str:
     """The deepest link moved by the most arm joints and by no gripper/passive joint (e.g. a tool frame)."""
     candidates = [link for link in info.links if not set(info.supports.get(link, ())) & not_arm] or list(info.links)
-    return max(candidates, key=lambda link: (len(info.supports.get(link, ())), info.depth(link),
-                                             -info.links.index(link)))
+    return max(
+        candidates, key=lambda link: (len(info.supports.get(link, ())), info.depth(link), -info.links.index(link))
+    )
 
 
 def _home_value(joint: UrdfJoint) -> float:
@@ -108,8 +109,9 @@ def default_parameters(
     gripper_joints: dict[str, list[tuple[str, float, float]]] = {}  # gripper -> [(joint, mult, offset)]
     for g in grippers:
         if g.joint not in names:
-            raise UrdfFrameError(f"{urdf_path}: --gripper {g.joint}: no movable joint of that name; "
-                                 f"joints: {list(names)}")
+            raise UrdfFrameError(
+                f"{urdf_path}: --gripper {g.joint}: no movable joint of that name; joints: {list(names)}"
+            )
         members = [(g.joint, 1.0, 0.0)]
         members += [(j.name, j.mimic_multiplier, j.mimic_offset) for j in info.joints if j.mimic == g.joint]
         gripper_joints[g.name] = members
@@ -119,10 +121,17 @@ def default_parameters(
     joints = []
     for j in info.joints:
         acc = ACC_PER_VEL * j.velocity
-        joints.append({
-            "name": j.name, "type": j.type, "lower": j.lower, "upper": j.upper, "velocity": j.velocity,
-            "acceleration": _limit(acc, DEFAULT_ACC_SOURCE), "jerk": _limit(JERK_PER_ACC * acc, DEFAULT_JERK_SOURCE),
-        })
+        joints.append(
+            {
+                "name": j.name,
+                "type": j.type,
+                "lower": j.lower,
+                "upper": j.upper,
+                "velocity": j.velocity,
+                "acceleration": _limit(acc, DEFAULT_ACC_SOURCE),
+                "jerk": _limit(JERK_PER_ACC * acc, DEFAULT_JERK_SOURCE),
+            }
+        )
 
     gripper_entries = []
     for gname, members in gripper_joints.items():
@@ -130,12 +139,17 @@ def default_parameters(
         closed = [mult * master.lower + off for _, mult, off in members]
         opened = [mult * master.upper + off for _, mult, off in members]
         vel = master.velocity / (master.upper - master.lower)
-        gripper_entries.append({
-            "name": gname, "joints": [m[0] for m in members], "closed": closed, "open": opened,
-            "velocity": _limit(vel, GRIPPER_VEL_SOURCE),
-            "acceleration": _limit(ACC_PER_VEL * vel, DEFAULT_ACC_SOURCE),
-            "jerk": _limit(JERK_PER_ACC * ACC_PER_VEL * vel, DEFAULT_JERK_SOURCE),
-        })
+        gripper_entries.append(
+            {
+                "name": gname,
+                "joints": [m[0] for m in members],
+                "closed": closed,
+                "open": opened,
+                "velocity": _limit(vel, GRIPPER_VEL_SOURCE),
+                "acceleration": _limit(ACC_PER_VEL * vel, DEFAULT_ACC_SOURCE),
+                "jerk": _limit(JERK_PER_ACC * ACC_PER_VEL * vel, DEFAULT_JERK_SOURCE),
+            }
+        )
 
     action: list[dict[str, str]] = []
     home: dict[str, float] = {}
@@ -205,8 +219,9 @@ def _is_scalar(x: Any) -> bool:
 
 
 def _represent_dict(dumper: yaml.SafeDumper, data: dict[str, Any]) -> yaml.Node:
-    leaf = len(data) <= 3 and all(_is_scalar(v) or (isinstance(v, list) and all(map(_is_scalar, v)))
-                                  for v in data.values())
+    leaf = len(data) <= 3 and all(
+        _is_scalar(v) or (isinstance(v, list) and all(map(_is_scalar, v))) for v in data.values()
+    )
     return dumper.represent_mapping("tag:yaml.org,2002:map", data.items(), flow_style=leaf)
 
 
@@ -218,8 +233,9 @@ class _Section(dict[str, Any]):
     """A top-level ``{key: value}``: always block style."""
 
 
-_CompactDumper.add_representer(_Section, lambda d, data: d.represent_mapping("tag:yaml.org,2002:map", data.items(),
-                                                                              flow_style=False))
+_CompactDumper.add_representer(
+    _Section, lambda d, data: d.represent_mapping("tag:yaml.org,2002:map", data.items(), flow_style=False)
+)
 _CompactDumper.add_representer(dict, _represent_dict)
 _CompactDumper.add_representer(list, _represent_list)
 

@@ -74,9 +74,12 @@ def _is_valid(m: list[list[float]]) -> bool:
     b0, b1, b2 = r1[0], r1[1], r1[2]
     c0, c1, c2 = r2[0], r2[1], r2[2]
     worst = max(
-        abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0), abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0),
-        abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0), abs(a0 * b0 + a1 * b1 + a2 * b2),
-        abs(a0 * c0 + a1 * c1 + a2 * c2), abs(b0 * c0 + b1 * c1 + b2 * c2),
+        abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0),
+        abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0),
+        abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0),
+        abs(a0 * b0 + a1 * b1 + a2 * b2),
+        abs(a0 * c0 + a1 * c1 + a2 * c2),
+        abs(b0 * c0 + b1 * c1 + b2 * c2),
     )
     det = a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
     return worst <= ORTHONORMAL_TOL and det > 0.0

@@ -34,8 +34,12 @@ class PoseStreamResult:
     def summary(self) -> dict[str, float]:
         """The IK keys of the evaluation JSON."""
         if len(self.timestamp) == 0:
-            return {"ik_pos_err_mm_p95": float("nan"), "ik_rot_err_deg_p95": float("nan"),
-                    "ik_ms_p99": float("nan"), "ik_invalid_poses": self.n_invalid}
+            return {
+                "ik_pos_err_mm_p95": float("nan"),
+                "ik_rot_err_deg_p95": float("nan"),
+                "ik_ms_p99": float("nan"),
+                "ik_invalid_poses": self.n_invalid,
+            }
         return {
             "ik_pos_err_mm_p95": float(np.percentile(self.pos_err_mm, 95)),
             "ik_rot_err_deg_p95": float(np.percentile(self.rot_err_deg, 95)),
@@ -58,8 +62,9 @@ def solve_pose_stream(
     if poses.ndim == 3:
         poses = poses[:, None]
     if poses.ndim != 4 or poses.shape[0] != len(stamps):
-        raise ValueError(f"pose must be (N, 4, 4) or (N, E, 4, 4) with N = len(timestamp) = {len(stamps)}, "
-                         f"got {np.shape(pose)}")
+        raise ValueError(
+            f"pose must be (N, 4, 4) or (N, E, 4, 4) with N = len(timestamp) = {len(stamps)}, got {np.shape(pose)}"
+        )
     grips = None if gripper is None else np.asarray(gripper, dtype=float).reshape(len(stamps), -1)
     ik.reset(start_action)
     valid = np.zeros(len(stamps), dtype=bool)

@@ -148,8 +148,9 @@ class RobotConfig:
                 vel.append(g.velocity.value)
                 acc.append(g.acceleration.value)
                 jerk.append(g.jerk.value)
-        limits = JointLimits(np.array(lower), np.array(upper), np.array(vel), np.array(acc), np.array(jerk),
-                             names=self.action_names)
+        limits = JointLimits(
+            np.array(lower), np.array(upper), np.array(vel), np.array(acc), np.array(jerk), names=self.action_names
+        )
         return self._factored(limits) if apply_factors else limits
 
     def joint_limits(self, apply_factors: bool = True) -> JointLimits:
@@ -185,8 +186,10 @@ class RobotConfig:
         single = a.ndim == 1
         a2 = np.atleast_2d(a)
         if a2.shape[1] != self.action_dim:
-            raise ValueError(f"action has {a2.shape[1]} entries, robot '{self.name}' expects {self.action_dim} "
-                             f"({', '.join(self.action_names)})")
+            raise ValueError(
+                f"action has {a2.shape[1]} entries, robot '{self.name}' expects {self.action_dim} "
+                f"({', '.join(self.action_names)})"
+            )
         lay = self._layout
         q = np.tile(lay.passive, (a2.shape[0], 1))
         q[:, lay.arm_joint] = a2[:, lay.arm_action]
@@ -200,8 +203,10 @@ class RobotConfig:
         single = q.ndim == 1
         q2 = np.atleast_2d(q)
         if q2.shape[1] != self.num_joints:
-            raise ValueError(f"joint vector has {q2.shape[1]} entries, robot '{self.name}' has {self.num_joints} "
-                             f"movable URDF joints ({', '.join(self.joint_names)})")
+            raise ValueError(
+                f"joint vector has {q2.shape[1]} entries, robot '{self.name}' has {self.num_joints} "
+                f"movable URDF joints ({', '.join(self.joint_names)})"
+            )
         lay = self._layout
         a = np.empty((q2.shape[0], self.action_dim))
         a[:, lay.arm_action] = q2[:, lay.arm_joint]
@@ -270,8 +275,10 @@ def find_robot_file(name_or_path: str | Path) -> Path:
     candidate = Path(name_or_path).expanduser()
     if candidate.suffix in (".yaml", ".yml") or candidate.is_file() or len(candidate.parts) > 1:
         if not candidate.is_file():
-            raise RobotConfigError(f"{candidate}: robot parameter file not found; create it with "
-                                   f"`uttg-config generate --urdf ROBOT.urdf --out {candidate}`")
+            raise RobotConfigError(
+                f"{candidate}: robot parameter file not found; create it with "
+                f"`uttg-config generate --urdf ROBOT.urdf --out {candidate}`"
+            )
         return candidate
     robots = available_robots()
     if str(name_or_path) in robots:
@@ -288,6 +295,11 @@ def load_robot(name_or_path: str | Path) -> RobotConfig:
     path = find_robot_file(name_or_path).resolve()
     fields = parse_robot_file(path)
     config = RobotConfig(**fields)
-    log.debug("loaded robot '%s' from %s (%d actions, %d URDF joints)", config.name, path, config.action_dim,
-              config.num_joints)
+    log.debug(
+        "loaded robot '%s' from %s (%d actions, %d URDF joints)",
+        config.name,
+        path,
+        config.action_dim,
+        config.num_joints,
+    )
     return config

@@ -22,8 +22,20 @@ log = logging.getLogger(__name__)
 
 PACKAGED_CONFIGS = Path(__file__).resolve().parent.parent / "robots" / "configs"
 TOP_LEVEL_KEYS = {
-    "name", "description", "urdf", "base_frame", "max_vel_factor", "max_acc_factor", "max_jerk_factor",
-    "joints", "grippers", "action", "end_effectors", "home", "passive", "defaults",
+    "name",
+    "description",
+    "urdf",
+    "base_frame",
+    "max_vel_factor",
+    "max_acc_factor",
+    "max_jerk_factor",
+    "joints",
+    "grippers",
+    "action",
+    "end_effectors",
+    "home",
+    "passive",
+    "defaults",
 }
 REQUIRED_KEYS = ("name", "urdf", "joints", "action", "end_effectors", "home")
 TOL = 1e-9
@@ -100,10 +112,16 @@ def _parse_joints(r: _Reader, raw: Any, urdf: UrdfInfo) -> tuple[JointSpec, ...]
     if names != expected:
         missing = [n for n in expected if n not in names]
         extra = [n for n in names if n not in expected]
-        detail = (f"missing {missing}, not in the URDF {extra}" if missing or extra
-                  else f"same joints in a different order; the URDF order is {expected}")
-        raise r.fail("joints", f"does not match the movable joints of {urdf.path}: {detail}. Regenerate the file "
-                               f"with `uttg-config generate` or fix the list")
+        detail = (
+            f"missing {missing}, not in the URDF {extra}"
+            if missing or extra
+            else f"same joints in a different order; the URDF order is {expected}"
+        )
+        raise r.fail(
+            "joints",
+            f"does not match the movable joints of {urdf.path}: {detail}. Regenerate the file "
+            f"with `uttg-config generate` or fix the list",
+        )
     specs = []
     for i, item in enumerate(items):
         key = f"joints[{i}]"
@@ -121,14 +139,27 @@ def _parse_joints(r: _Reader, raw: Any, urdf: UrdfInfo) -> tuple[JointSpec, ...]
         upper = r.number(item["upper"], f"{key}.upper")
         velocity = r.number(item["velocity"], f"{key}.velocity", positive=True)
         if lower < uj.lower - TOL or upper > uj.upper + TOL or lower >= upper:
-            raise r.fail(f"{key}.lower/upper", f"[{lower}, {upper}] must be a range inside the URDF's "
-                                               f"[{uj.lower}, {uj.upper}] for '{uj.name}' (tighten, never widen)")
+            raise r.fail(
+                f"{key}.lower/upper",
+                f"[{lower}, {upper}] must be a range inside the URDF's "
+                f"[{uj.lower}, {uj.upper}] for '{uj.name}' (tighten, never widen)",
+            )
         if velocity > uj.velocity * (1 + TOL):
-            raise r.fail(f"{key}.velocity", f"{velocity} exceeds the URDF's {uj.velocity} for '{uj.name}'; "
-                                            f"lower it or use max_vel_factor")
-        specs.append(JointSpec(uj.name, uj.type, lower, upper, velocity,
-                               r.limit(item["acceleration"], f"{key}.acceleration"),
-                               r.limit(item["jerk"], f"{key}.jerk")))
+            raise r.fail(
+                f"{key}.velocity",
+                f"{velocity} exceeds the URDF's {uj.velocity} for '{uj.name}'; lower it or use max_vel_factor",
+            )
+        specs.append(
+            JointSpec(
+                uj.name,
+                uj.type,
+                lower,
+                upper,
+                velocity,
+                r.limit(item["acceleration"], f"{key}.acceleration"),
+                r.limit(item["jerk"], f"{key}.jerk"),
+            )
+        )
     return tuple(specs)
 
 
@@ -141,8 +172,9 @@ def _parse_grippers(r: _Reader, raw: Any, joint_names: tuple[str, ...]) -> tuple
         if unknown:
             raise r.fail(f"{key}.{sorted(unknown)[0]}", "unknown key")
         name = r.string(item.get("name"), f"{key}.name")
-        joints = tuple(r.string(j, f"{key}.joints[{k}]") for k, j in enumerate(r.sequence(item.get("joints"),
-                                                                                              f"{key}.joints")))
+        joints = tuple(
+            r.string(j, f"{key}.joints[{k}]") for k, j in enumerate(r.sequence(item.get("joints"), f"{key}.joints"))
+        )
         if not joints:
             raise r.fail(f"{key}.joints", "needs at least one URDF joint")
         for k, j in enumerate(joints):
@@ -155,14 +187,23 @@ def _parse_grippers(r: _Reader, raw: Any, joint_names: tuple[str, ...]) -> tuple
         for limit in ("velocity", "acceleration", "jerk"):
             if limit not in item:
                 raise r.fail(f"{key}.{limit}", "missing (normalized units per second, e.g. {value: 4.0, source: ...})")
-        grippers.append(GripperSpec(name, joints, closed, opened, r.limit(item["velocity"], f"{key}.velocity"),
-                                    r.limit(item["acceleration"], f"{key}.acceleration"),
-                                    r.limit(item["jerk"], f"{key}.jerk")))
+        grippers.append(
+            GripperSpec(
+                name,
+                joints,
+                closed,
+                opened,
+                r.limit(item["velocity"], f"{key}.velocity"),
+                r.limit(item["acceleration"], f"{key}.acceleration"),
+                r.limit(item["jerk"], f"{key}.jerk"),
+            )
+        )
     return tuple(grippers)
 
 
-def _parse_action(r: _Reader, raw: Any, joint_names: tuple[str, ...],
-                  grippers: tuple[GripperSpec, ...]) -> tuple[ActionEntry, ...]:
+def _parse_action(
+    r: _Reader, raw: Any, joint_names: tuple[str, ...], grippers: tuple[GripperSpec, ...]
+) -> tuple[ActionEntry, ...]:
     entries: list[ActionEntry] = []
     used_joints: dict[str, str] = {}
     gripper_names = [g.name for g in grippers]
@@ -203,8 +244,9 @@ def _parse_action(r: _Reader, raw: Any, joint_names: tuple[str, ...],
     return tuple(entries)
 
 
-def _parse_end_effectors(r: _Reader, raw: Any, urdf: UrdfInfo,
-                         action: tuple[ActionEntry, ...]) -> tuple[EndEffector, ...]:
+def _parse_end_effectors(
+    r: _Reader, raw: Any, urdf: UrdfInfo, action: tuple[ActionEntry, ...]
+) -> tuple[EndEffector, ...]:
     ees = []
     for i, item in enumerate(r.sequence(raw, "end_effectors")):
         key = f"end_effectors[{i}]"
@@ -213,8 +255,10 @@ def _parse_end_effectors(r: _Reader, raw: Any, urdf: UrdfInfo,
         frame = r.string(item.get("frame"), f"{key}.frame")
         urdf.require_frame(frame, context=f"{r.path} key '{key}.frame'")
         tcp = r.mapping(item.get("tcp", {}) or {}, f"{key}.tcp")
-        offset = pose_from_xyz_rpy(r.vector(tcp.get("xyz", [0, 0, 0]), f"{key}.tcp.xyz", 3),
-                                   r.vector(tcp.get("rpy", [0, 0, 0]), f"{key}.tcp.rpy", 3))
+        offset = pose_from_xyz_rpy(
+            r.vector(tcp.get("xyz", [0, 0, 0]), f"{key}.tcp.xyz", 3),
+            r.vector(tcp.get("rpy", [0, 0, 0]), f"{key}.tcp.rpy", 3),
+        )
         chain = set(urdf.supporting_joints(frame))
         indices = tuple(k for k, e in enumerate(action) if e.joint is not None and e.joint in chain)
         if not indices:
@@ -246,8 +290,13 @@ def _parse_home(r: _Reader, raw: Any, action: tuple[ActionEntry, ...], joints: t
     return arr
 
 
-def _parse_passive(r: _Reader, raw: Any, joints: tuple[JointSpec, ...], action: tuple[ActionEntry, ...],
-                   grippers: tuple[GripperSpec, ...]) -> dict[str, float]:
+def _parse_passive(
+    r: _Reader,
+    raw: Any,
+    joints: tuple[JointSpec, ...],
+    action: tuple[ActionEntry, ...],
+    grippers: tuple[GripperSpec, ...],
+) -> dict[str, float]:
     driven = {e.joint for e in action if e.joint} | {j for g in grippers for j in g.joints}
     given = r.mapping(raw or {}, "passive")
     passive: dict[str, float] = {}
@@ -294,8 +343,9 @@ def parse_robot_file(path: Path) -> dict[str, Any]:
     action = _parse_action(r, data["action"], joint_names, grippers)
     base_frame = r.string(data.get("base_frame", urdf.root_link), "base_frame")
     urdf.require_frame(base_frame, context=f"{path} key 'base_frame'")
-    factors = {k: r.number(data.get(k, 1.0), k, positive=True)
-               for k in ("max_vel_factor", "max_acc_factor", "max_jerk_factor")}
+    factors = {
+        k: r.number(data.get(k, 1.0), k, positive=True) for k in ("max_vel_factor", "max_acc_factor", "max_jerk_factor")
+    }
     return dict(
         name=r.string(data["name"], "name"),
         source_path=path,

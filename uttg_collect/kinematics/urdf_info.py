@@ -72,8 +72,8 @@ class UrdfInfo:
         hint = f" Links with a similar name: {near}." if near else f" Links: {list(self.links)[:12]}..."
         where = f" (named by {context})" if context else ""
         raise UrdfFrameError(
-            f"{self.path}: no <link name=\"{name}\"> (or joint frame){where}.{hint} Use one of its link names, "
-            f"or add a fixed joint with a child <link name=\"{name}\"/> at the point you want."
+            f'{self.path}: no <link name="{name}"> (or joint frame){where}.{hint} Use one of its link names, '
+            f'or add a fixed joint with a child <link name="{name}"/> at the point you want.'
         )
 
     def depth(self, link: str) -> int:
@@ -121,26 +121,26 @@ def _float(elem: ET.Element, attr: str, default: float | None, where: str) -> fl
     try:
         return float(raw)
     except ValueError:
-        raise UrdfParseError(f"{where}: attribute {attr}=\"{raw}\" is not a number") from None
+        raise UrdfParseError(f'{where}: attribute {attr}="{raw}" is not a number') from None
 
 
 def _parse_joint(elem: ET.Element, path: Path) -> UrdfJoint | None:
     name = elem.get("name", "")
     jtype = elem.get("type", "")
-    where = f"{path}: <joint name=\"{name}\" type=\"{jtype}\">"
+    where = f'{path}: <joint name="{name}" type="{jtype}">'
     if jtype in ("fixed",):
         return None
     if jtype == "continuous":
         raise UrdfLimitError(
             f"{where} is continuous (no position limits); the trajectory generator needs them. Change it to "
-            f"type=\"revolute\" and give <limit lower=\"-3.1416\" upper=\"3.1416\" velocity=\"...\" effort=\"...\"/>"
+            f'type="revolute" and give <limit lower="-3.1416" upper="3.1416" velocity="..." effort="..."/>'
         )
     if jtype not in MOVABLE_TYPES:
         raise UrdfLimitError(f"{where}: joint type '{jtype}' is not supported; use revolute, prismatic or fixed")
     limit = elem.find("limit")
     if limit is None:
         raise UrdfLimitError(
-            f"{where} has no <limit>; add <limit lower=\"...\" upper=\"...\" velocity=\"...\" effort=\"...\"/> "
+            f'{where} has no <limit>; add <limit lower="..." upper="..." velocity="..." effort="..."/> '
             f"(rad or m, rad/s or m/s)"
         )
     lower = _float(limit, "lower", None, where)
@@ -150,9 +150,9 @@ def _parse_joint(elem: ET.Element, path: Path) -> UrdfJoint | None:
     if lower is None or upper is None:
         raise UrdfLimitError(f"{where}: <limit> lacks lower=/upper=; add both position limits")
     if not (math.isfinite(lower) and math.isfinite(upper)) or lower >= upper:
-        raise UrdfLimitError(f"{where}: <limit lower=\"{lower}\" upper=\"{upper}\"> is not a range; need lower < upper")
+        raise UrdfLimitError(f'{where}: <limit lower="{lower}" upper="{upper}"> is not a range; need lower < upper')
     if velocity is None or not math.isfinite(velocity) or velocity <= 0:
-        raise UrdfLimitError(f"{where}: <limit> needs velocity=\"...\" > 0 (rad/s or m/s), got {velocity}")
+        raise UrdfLimitError(f'{where}: <limit> needs velocity="..." > 0 (rad/s or m/s), got {velocity}')
     parent = elem.find("parent")
     child = elem.find("child")
     mimic = elem.find("mimic")
@@ -190,7 +190,7 @@ def read_urdf(path: str | Path) -> UrdfInfo:
     except ET.ParseError as exc:
         raise UrdfParseError(f"{path}: not valid XML ({exc}); fix the file or regenerate it") from exc
     if root.tag != "robot":
-        raise UrdfParseError(f"{path}: root element is <{root.tag}>, a URDF needs <robot name=\"...\">")
+        raise UrdfParseError(f'{path}: root element is <{root.tag}>, a URDF needs <robot name="...">')
     links = tuple(link.get("name", "") for link in root.findall("link"))
     if not links:
         raise UrdfParseError(f"{path}: <robot> has no <link> element; a URDF needs at least one link")
@@ -211,8 +211,9 @@ def read_urdf(path: str | Path) -> UrdfInfo:
     order = [model.names[i] for i in range(1, model.njoints)]
     missing = [n for n in order if n not in by_name]
     if missing or model.nq != len(order):
-        raise UrdfParseError(f"{path}: pinocchio's joints {order} (nq={model.nq}) disagree with the XML "
-                             f"{list(by_name)}")
+        raise UrdfParseError(
+            f"{path}: pinocchio's joints {order} (nq={model.nq}) disagree with the XML {list(by_name)}"
+        )
     supports: dict[str, tuple[str, ...]] = {}
     for frame in model.frames:  # a link and a joint may share a name: the link (BODY frame) wins
         chain = tuple(model.names[j] for j in model.supports[frame.parentJoint] if j > 0)

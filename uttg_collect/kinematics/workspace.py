@@ -61,7 +61,9 @@ def arm_reaches(robot: RobotConfig) -> tuple[ArmReach, ...]:
     return tuple(out)
 
 
-def reaches_for(robot: str | None, action_names: tuple[str, ...], num_end_effectors: int) -> tuple[ArmReach, ...] | None:
+def reaches_for(
+    robot: str | None, action_names: tuple[str, ...], num_end_effectors: int
+) -> tuple[ArmReach, ...] | None:
     """The reaches of ``robot`` (a name or parameter file), or, when None, of the known robots whose action
     layout is ``action_names`` (the largest reach per end effector when several match); None when none does.
 
@@ -72,8 +74,9 @@ def reaches_for(robot: str | None, action_names: tuple[str, ...], num_end_effect
     if robot is not None:
         config = load_robot(robot)
         if len(config.end_effectors) != num_end_effectors:
-            raise ValueError(f"robot {robot!r} has {len(config.end_effectors)} end effectors, the pipeline "
-                             f"{num_end_effectors}")
+            raise ValueError(
+                f"robot {robot!r} has {len(config.end_effectors)} end effectors, the pipeline {num_end_effectors}"
+            )
         return arm_reaches(config)
     matches = []
     for name in available_robots():

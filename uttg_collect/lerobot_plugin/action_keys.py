@@ -20,8 +20,10 @@ def robot_action_keys(names: Sequence[str], link: SimLink | None, suffix: str) -
         return tuple(f"{name}{suffix}" for name in names)
     keys = tuple(link.action_keys)
     if len(keys) != len(names):
-        raise PluginConfigError(f"the sim robot has {len(keys)} action keys {list(keys)} but its model has "
-                                f"{len(names)} joints {list(names)}")
+        raise PluginConfigError(
+            f"the sim robot has {len(keys)} action keys {list(keys)} but its model has "
+            f"{len(names)} joints {list(names)}"
+        )
     return keys
 
 
@@ -29,8 +31,9 @@ def check_inner_keys(device: str, inner: Sequence[str], names: Sequence[str], ke
     """Refuse an inner teleoperator whose action keys are not the robot's joints (see module docstring)."""
     accepted = {alias for name in names for alias in (name, f"{name}.pos")}
     present = set(inner)
-    missing = [key for key, name in zip(keys, names, strict=True)
-               if name not in present and f"{name}.pos" not in present]
+    missing = [
+        key for key, name in zip(keys, names, strict=True) if name not in present and f"{name}.pos" not in present
+    ]
     unexpected = [key for key in inner if key not in accepted]
     if missing or unexpected:
         raise KeyMismatchError(

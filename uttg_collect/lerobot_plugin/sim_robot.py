@@ -161,9 +161,15 @@ class UttgSimRobot(Robot):
         if self.config.reset_per_episode:
             self._announcements = EpisodeAnnouncements(self._announce)
             self._announcements.install()
-        logger.info("%s connected: %s, %g fps (1/%g s simulated per send_action), command at %g Hz, cameras %s",
-                    self.name, self.env_name, self.config.fps, self.config.fps,
-                    self.config.fps * self._substeps, list(self.cameras) or "none")
+        logger.info(
+            "%s connected: %s, %g fps (1/%g s simulated per send_action), command at %g Hz, cameras %s",
+            self.name,
+            self.env_name,
+            self.config.fps,
+            self.config.fps,
+            self.config.fps * self._substeps,
+            list(self.cameras) or "none",
+        )
 
     def _make_cameras(self, env: Any) -> dict[str, tuple[Any, str]]:
         """One ``CameraRig`` per distinct image size / geom-group set (a rig renders one size)."""
@@ -173,8 +179,9 @@ class UttgSimRobot(Robot):
         wanted: dict[str, tuple[RenderConfig, str]] = {}
         for key, camera in self.cameras.items():
             height, width = _image_size(key, camera)
-            render = RenderConfig(width=width, height=height,
-                                  geom_groups=tuple(camera.geom_groups) if camera.geom_groups else None)
+            render = RenderConfig(
+                width=width, height=height, geom_groups=tuple(camera.geom_groups) if camera.geom_groups else None
+            )
             name = camera.camera_name or key
             wanted[key] = (render, name)
             if name not in groups.setdefault(render, []):
@@ -247,10 +254,14 @@ class UttgSimRobot(Robot):
 
     def _publish(self) -> None:
         env = self._env
-        snapshot = SceneSnapshot(episode=self._episode, time=self._steps / self.config.fps,
-                                 measured=env.observe(render=False).qpos.copy(),
-                                 objects=np.asarray(env.object_state(), dtype=float).copy(),
-                                 scene=env.scene_state(), resets=self._resets)
+        snapshot = SceneSnapshot(
+            episode=self._episode,
+            time=self._steps / self.config.fps,
+            measured=env.observe(render=False).qpos.copy(),
+            objects=np.asarray(env.object_state(), dtype=float).copy(),
+            scene=env.scene_state(),
+            resets=self._resets,
+        )
         with self._lock:
             self._snapshot = snapshot
 
@@ -286,8 +297,9 @@ class UttgSimRobot(Robot):
         try:
             status = step_interpolated(env, goal, self._steps / self.config.fps, self._substeps)
         except RuntimeError as err:  # EpisodeEndedError: the physics blew up earlier in this episode
-            raise UttgPluginError(f"{self.name}: the simulation cannot go on ({err}); reconnect the robot to "
-                                  "start a new episode") from err
+            raise UttgPluginError(
+                f"{self.name}: the simulation cannot go on ({err}); reconnect the robot to start a new episode"
+            ) from err
         self._fresh = False
         self._publish()
         if self._cameras is not None and self.render_ahead and self._observed:

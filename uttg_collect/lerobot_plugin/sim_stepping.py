@@ -18,9 +18,7 @@ if TYPE_CHECKING:  # MuJoCo is imported by connect(), not by this module
     from uttg_collect.envs.sim_env import EpisodeStatus, MujocoTaskEnv
 
 
-def step_interpolated(
-    env: MujocoTaskEnv, goal: np.ndarray, t_end: float, substeps: int
-) -> EpisodeStatus | None:
+def step_interpolated(env: MujocoTaskEnv, goal: np.ndarray, t_end: float, substeps: int) -> EpisodeStatus | None:
     """Move ``env``'s command from its current one to ``goal`` in ``substeps`` equal sub-ticks ending at ``t_end``.
 
     ``env`` is a ``MujocoTaskEnv``; ``goal`` is validated (finite, right length) and clipped by it. Returns
@@ -63,7 +61,9 @@ class LoopRateMonitor:
         rate = (len(self._stamps) - 1) / max(self._stamps[-1] - self._stamps[0], 1e-9)
         if rate > 1.25 * self.fps:
             self.warned = True
-            return (f"send_action is called at ~{rate:.0f} Hz but --robot.fps={self.fps:g}: each call advances the "
-                    f"simulation by 1/{self.fps:g} s, so simulated time runs {rate / self.fps:.1f}x faster than the "
-                    "loop. Set --robot.fps to the loop's --dataset.fps (record) or --fps (teleoperate).")
+            return (
+                f"send_action is called at ~{rate:.0f} Hz but --robot.fps={self.fps:g}: each call advances the "
+                f"simulation by 1/{self.fps:g} s, so simulated time runs {rate / self.fps:.1f}x faster than the "
+                "loop. Set --robot.fps to the loop's --dataset.fps (record) or --fps (teleoperate)."
+            )
         return None

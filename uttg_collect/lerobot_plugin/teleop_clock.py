@@ -48,13 +48,20 @@ class _Episodes:
             return None
         self._resets = snap.resets
         self.episodes += 1
-        return EpisodeContext(index=snap.episode, seed=int(snap.scene.get("seed", 0)), scene=self.view,
-                              initial_scene=dict(snap.scene))
+        return EpisodeContext(
+            index=snap.episode, seed=int(snap.scene.get("seed", 0)), scene=self.view, initial_scene=dict(snap.scene)
+        )
 
     def summary(self) -> dict:
         p = self.pipeline
-        return {"episodes": self.episodes, "inputs": self.counts.rows, "push": dict(self.counts.status),
-                "rejected": p.stage.rejected, "stalls": p.watchdog.stalls, "failure": p.failure}
+        return {
+            "episodes": self.episodes,
+            "inputs": self.counts.rows,
+            "push": dict(self.counts.status),
+            "rejected": p.stage.rejected,
+            "stalls": p.watchdog.stalls,
+            "failure": p.failure,
+        }
 
 
 class SimTeleopClock(_Episodes):
@@ -90,8 +97,14 @@ class SimTeleopClock(_Episodes):
 class WallTeleopClock(_Episodes):
     kind = "wall"
 
-    def __init__(self, driver: WallClockDriver, view: SceneView, link: SimLink | None, home: np.ndarray,
-                 first_input_timeout_s: float) -> None:
+    def __init__(
+        self,
+        driver: WallClockDriver,
+        view: SceneView,
+        link: SimLink | None,
+        home: np.ndarray,
+        first_input_timeout_s: float,
+    ) -> None:
         super().__init__(driver.pipeline, view, link)
         self.driver, self.clock, self.home = driver, driver.clock, np.asarray(home, dtype=float)
         self.first_input_timeout_s = first_input_timeout_s
@@ -105,8 +118,9 @@ class WallTeleopClock(_Episodes):
     def start(self) -> None:
         """The clock runs since ``clock.start()``; without a sim robot the command starts at the first input."""
         if self.link is None:
-            self.driver.start_episode(0.0, self.home, self.counts, EpisodeContext(index=0, seed=0, scene=self.view),
-                                      wait_for_target=True)
+            self.driver.start_episode(
+                0.0, self.home, self.counts, EpisodeContext(index=0, seed=0, scene=self.view), wait_for_target=True
+            )
         self._exit.enter_context(responsive_threads())
         self.driver.start(self._on_tick)
 
@@ -128,9 +142,13 @@ class WallTeleopClock(_Episodes):
             why = self.pipeline.failure or source.failure() or self.driver.failure()
             raise NoCommandError(
                 f"no command after {self.first_input_timeout_s:g} s: "
-                + (f"the input failed ({why})" if why else
-                   f"the {source.name} source delivered nothing to start from" if self.link is None else
-                   "the uttg sim robot has not published its scene (is it connected?)")
+                + (
+                    f"the input failed ({why})"
+                    if why
+                    else f"the {source.name} source delivered nothing to start from"
+                    if self.link is None
+                    else "the uttg sim robot has not published its scene (is it connected?)"
+                )
                 + ". Check the input device, or raise --teleop.first_input_timeout_s."
             )
         latest = self._latest

@@ -59,8 +59,14 @@ def method_spec(config: UttgConfig) -> str:
 def choose_clock(config: UttgConfig, link: SimLink | None, source: Source) -> str:
     from uttg_collect.settings import choose_clock as choose
 
-    return choose(config.clock, source.live, link is not None, flag="--teleop.clock",
-                  source_flag="--teleop.source.type", source_name=source.name)
+    return choose(
+        config.clock,
+        source.live,
+        link is not None,
+        flag="--teleop.clock",
+        source_flag="--teleop.source.type",
+        source_name=source.name,
+    )
 
 
 @dataclass
@@ -96,8 +102,10 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
     from uttg_collect.pipeline.source_factory import build_source
 
     if not isinstance(config.source, SourceConfig):
-        raise PluginConfigError(f"--teleop.source.type must be one of {sorted(SourceConfig.get_known_choices())}, "
-                                f"got {type(config.source).__name__}")
+        raise PluginConfigError(
+            f"--teleop.source.type must be one of {sorted(SourceConfig.get_known_choices())}, "
+            f"got {type(config.source).__name__}"
+        )
     link = registry.find(config.sim_robot_id)
     if config.source.type == "scripted":
         link = registry.require(config.sim_robot_id, "--teleop.source.type=scripted (it watches the simulated scene)")
@@ -133,8 +141,12 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
         teleop_clock = WallTeleopClock(driver, view, link, home, config.first_input_timeout_s)
 
     context = SourceContext(
-        action_names=tuple(robot.action_names), home_action=home, num_end_effectors=len(robot.end_effectors),
-        gripper_indices=tuple(robot.gripper_indices), now=teleop_clock.now, env_name=link.env_name if link else "",
+        action_names=tuple(robot.action_names),
+        home_action=home,
+        num_end_effectors=len(robot.end_effectors),
+        gripper_indices=tuple(robot.gripper_indices),
+        now=teleop_clock.now,
+        env_name=link.env_name if link else "",
     )
     if isinstance(driver, WallClockDriver):
         driver.clock.start()  # sources stamp on this clock from open() on
@@ -151,22 +163,37 @@ def open_session(config: UttgConfig, registry: SimRobotRegistry) -> TeleopSessio
             driver.stop()
             driver.planner.close()
         raise
-    logger.info("uttg teleoperator: %s source (%g Hz) -> %s at %g Hz on the %s clock, robot model %s%s",
-                source.name, source.nominal_rate, method, rate_out, clock, model,
-                f", linked to sim robot {link.env_name}" if link is not None else "")
+    logger.info(
+        "uttg teleoperator: %s source (%g Hz) -> %s at %g Hz on the %s clock, robot model %s%s",
+        source.name,
+        source.nominal_rate,
+        method,
+        rate_out,
+        clock,
+        model,
+        f", linked to sim robot {link.env_name}" if link is not None else "",
+    )
     return TeleopSession(keys=keys, source=source, clock=teleop_clock, link=link, method=method, scales=scales)
 
 
-def _driver(clock: str, method: str, rate_out: float, robot: Any, model: str, source: Source, limits: Any,
-            config: UttgConfig) -> SimClockDriver | WallClockDriver:
+def _driver(
+    clock: str, method: str, rate_out: float, robot: Any, model: str, source: Source, limits: Any, config: UttgConfig
+) -> SimClockDriver | WallClockDriver:
     """The command pipeline of this teleoperator on its clock (the planner in a child process on the wall)."""
     from uttg_collect.pipeline.command_output import CommandOutput
     from uttg_collect.pipeline.input_stage import InputStage
     from uttg_collect.pipeline.planner import Planner, PlannerSpec
 
     groups = None if robot.actuator_groups is None else tuple(tuple(int(j) for j in g) for g in robot.actuator_groups)
-    spec = PlannerSpec(method, limits, groups, source.nominal_rate, rate_out,
-                       ik_robot=model if source.kind == "poses" else None, ik_posture_weight=config.ik.posture_weight)
+    spec = PlannerSpec(
+        method,
+        limits,
+        groups,
+        source.nominal_rate,
+        rate_out,
+        ik_robot=model if source.kind == "poses" else None,
+        ik_posture_weight=config.ik.posture_weight,
+    )
     stage = InputStage(robot.action_dim, source.foreign_clock)
     output = CommandOutput(limits, robot.action_limits(), 1.0 / rate_out)
     if clock == "sim":
@@ -175,8 +202,9 @@ def _driver(clock: str, method: str, rate_out: float, robot: Any, model: str, so
     from uttg_collect.pipeline.planner_process import PlannerProcess
 
     lookahead = max(1, round(COMMAND_LOOKAHEAD_S * rate_out))
-    pipeline = CommandPipeline(source, stage, PlannerProcess(spec, lookahead), output, config.generator.watchdog_s,
-                               drop_stale=True)
+    pipeline = CommandPipeline(
+        source, stage, PlannerProcess(spec, lookahead), output, config.generator.watchdog_s, drop_stale=True
+    )
     return WallClockDriver(pipeline, rate_out, max_lag_ticks=MAX_LAG_TICKS)
 
 

@@ -83,5 +83,9 @@ class CommandOutput:
         return self.guard.acted
 
     def counters(self) -> dict[str, int]:
-        return {"command_underruns": self.underruns, "underrun_plan_ticks": self.plan_ticks,
-                "guard_acted": self.guard_acted, "startup_ticks": self.startup_ticks}
+        return {
+            "command_underruns": self.underruns,
+            "underrun_plan_ticks": self.plan_ticks,
+            "guard_acted": self.guard_acted,
+            "startup_ticks": self.startup_ticks,
+        }

@@ -38,8 +38,15 @@ ACCEPTED = ("accepted", "clipped")
 class CommandPipeline:
     """One pipeline per session; ``start_episode`` before each episode (see module docstring)."""
 
-    def __init__(self, source: Source, stage: InputStage, planner: Planner | PlannerProcess, output: CommandOutput,
-                 watchdog_s: float, drop_stale: bool = False) -> None:
+    def __init__(
+        self,
+        source: Source,
+        stage: InputStage,
+        planner: Planner | PlannerProcess,
+        output: CommandOutput,
+        watchdog_s: float,
+        drop_stale: bool = False,
+    ) -> None:
         self.source, self.stage, self.planner, self.output = source, stage, planner, output
         self.watchdog = InputWatchdog(watchdog_s)
         self.drop_stale = drop_stale
@@ -50,8 +57,15 @@ class CommandPipeline:
         self._started = self._stall_logged = self._finish_logged = False
 
     # ------------------------------------------------------------------ episodes
-    def start_episode(self, t0: float, q0: np.ndarray, log: InputLog, episode: EpisodeContext | None,
-                      wait_for_target: bool = False, epoch: float = 0.0) -> None:
+    def start_episode(
+        self,
+        t0: float,
+        q0: np.ndarray,
+        log: InputLog,
+        episode: EpisodeContext | None,
+        wait_for_target: bool = False,
+        epoch: float = 0.0,
+    ) -> None:
         """A new episode at ``t0`` from joints ``q0`` (``wait_for_target``: the robot's position is unknown, the
         command starts at the first target); ``episode`` None: the source's episode was started by the caller."""
         if self._started and episode is not None:
@@ -137,13 +151,13 @@ class CommandPipeline:
         if self.source.finished():
             if not self._finish_logged:
                 self._finish_logged = True
-                logger.info("the %s source has delivered its last sample; the command comes to rest",
-                            self.source.name)
+                logger.info("the %s source has delivered its last sample; the command comes to rest", self.source.name)
             return False
         stalled = self.watchdog.stalled(now)
         if stalled and not self._stall_logged:
-            logger.warning("no input for %.2f s: the command comes to rest until input resumes",
-                           self.watchdog.timeout_s)
+            logger.warning(
+                "no input for %.2f s: the command comes to rest until input resumes", self.watchdog.timeout_s
+            )
         self._stall_logged = stalled
         return stalled
 
@@ -166,5 +180,9 @@ class CommandPipeline:
         return q
 
     def counters(self) -> dict[str, int]:
-        return {"input_rejected": self.stage.rejected, "watchdog_stalls": self.watchdog.stalls,
-                "stale_inputs": self.stale_inputs, **self.output.counters()}
+        return {
+            "input_rejected": self.stage.rejected,
+            "watchdog_stalls": self.watchdog.stalls,
+            "stale_inputs": self.stale_inputs,
+            **self.output.counters(),
+        }

@@ -39,8 +39,11 @@ def start_keyboard(events: EpisodeEvents) -> object | None:
     def dispatch(name: str) -> None:
         what = KEYS.get(name.lower())
         if what:
-            logger.info("key %r: %s", name, {"next": "save episode, next", "rerecord": "re-record episode",
-                                             "stop": "save episode, stop"}[what])
+            logger.info(
+                "key %r: %s",
+                name,
+                {"next": "save episode, next", "rerecord": "re-record episode", "stop": "save episode, stop"}[what],
+            )
             events.request(what)
 
     listener = TerminalKeyListener(dispatch)
@@ -61,8 +64,11 @@ def handle_signals(events: EpisodeEvents) -> Iterator[None]:
                 return  # the same request again (or a SIGTERM while finalizing): nothing new to do
             raise KeyboardInterrupt
         first["t"] = now
-        logger.warning("%s: discarding the episode in progress and finalizing the dataset (Ctrl-C again, after "
-                       "a second, to abort)", signal.Signals(signum).name)
+        logger.warning(
+            "%s: discarding the episode in progress and finalizing the dataset (Ctrl-C again, after "
+            "a second, to abort)",
+            signal.Signals(signum).name,
+        )
         events.request("interrupt")
 
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}

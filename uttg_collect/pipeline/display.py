@@ -34,7 +34,8 @@ def make_display(enabled: bool, names: tuple[str, ...]) -> RerunDisplay | None:
     if not enabled:
         return None
     if importlib.util.find_spec("rerun") is None:
-        logger.warning("--display_data needs rerun-sdk: install the viz extra (uv sync --extra viz); "
-                       "recording without the viewer")
+        logger.warning(
+            "--display_data needs rerun-sdk: install the viz extra (uv sync --extra viz); recording without the viewer"
+        )
         return None
     return RerunDisplay(names)

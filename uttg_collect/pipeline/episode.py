@@ -52,8 +52,10 @@ def follower_summary(follower: Any) -> dict[str, Any]:
     """JSON-able follower counters (accepted, clipped, dropped..., plans, plan time)."""
     stats = follower.stats
     plans = np.asarray(stats.plan_seconds, dtype=float)
-    out: dict[str, Any] = {key: int(getattr(stats, key)) for key in
-           ("accepted", "clipped", "dropped_duplicate", "dropped_out_of_order", "dropped_future", "plans")}
+    out: dict[str, Any] = {
+        key: int(getattr(stats, key))
+        for key in ("accepted", "clipped", "dropped_duplicate", "dropped_out_of_order", "dropped_future", "plans")
+    }
     out["rejected_plans"] = int(getattr(follower, "rejected_plans", 0))
     out["plan_ms_p99"] = float(1e3 * np.percentile(plans, 99)) if plans.size else None
     return out

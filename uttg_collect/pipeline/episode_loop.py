@@ -58,13 +58,18 @@ def _frame_pipe(rig: Rig, sink: FrameSink | None, on_frame: Any, wall: bool) -> 
     if isinstance(sink, RecorderProcess):
         return _ProcessPipe(sink, on_frame)
     # the wall clock never waits for the frame thread: its queue is unbounded
-    return FramePipe(rig.env.model, rig.cameras, rig.render_config, sink, on_frame,
-                     maxsize=0 if wall else SIM_QUEUE_FRAMES)
+    return FramePipe(
+        rig.env.model, rig.cameras, rig.render_config, sink, on_frame, maxsize=0 if wall else SIM_QUEUE_FRAMES
+    )
 
 
 def new_log(rig: Rig) -> EpisodeLog:
-    return EpisodeLog(kind=rig.source.kind, action_dim=rig.robot.action_dim,
-                      num_end_effectors=len(rig.robot.end_effectors), num_grippers=len(rig.robot.gripper_indices))
+    return EpisodeLog(
+        kind=rig.source.kind,
+        action_dim=rig.robot.action_dim,
+        num_end_effectors=len(rig.robot.end_effectors),
+        num_grippers=len(rig.robot.gripper_indices),
+    )
 
 
 def run_episode(
@@ -146,10 +151,21 @@ def run_episode(
     outcome = state["outcome"]
     status = env.status()
     return EpisodeResult(
-        index=spec.index, seed=spec.seed, clock=driver.kind, reason=outcome.reason, discard=outcome.discard,
-        stop_session=outcome.stop_session, frames=pipe.frames, sim_s=env.time, wall_s=time.perf_counter() - started,
-        success=status.success, max_reward=status.max_reward, scene=scene, log=log,
-        follower_stats=follower_stats, source_stats=dict(source.stats),
+        index=spec.index,
+        seed=spec.seed,
+        clock=driver.kind,
+        reason=outcome.reason,
+        discard=outcome.discard,
+        stop_session=outcome.stop_session,
+        frames=pipe.frames,
+        sim_s=env.time,
+        wall_s=time.perf_counter() - started,
+        success=status.success,
+        max_reward=status.max_reward,
+        scene=scene,
+        log=log,
+        follower_stats=follower_stats,
+        source_stats=dict(source.stats),
         counters={**pipeline.counters(), "clipped_commands": status.clipped_commands},
     )
 

@@ -52,8 +52,11 @@ def episode_meta(rig: Rig, result: EpisodeResult, task: str, labels: dict[str, A
         "metrics": command_metrics(result.log, rig.limits, rig.config.generator.rate_out, rig.robot.arm_indices),
         "follower": result.follower_stats,
         "ik": {**ik_metrics(result.log), "rejected_inputs": result.counters.get("input_rejected", 0)},
-        "inputs": {**inputs, "watchdog_stalls": result.counters.get("watchdog_stalls", 0),
-                   "source_stats": result.source_stats},
+        "inputs": {
+            **inputs,
+            "watchdog_stalls": result.counters.get("watchdog_stalls", 0),
+            "source_stats": result.source_stats,
+        },
         "sim": {"clipped_commands": result.counters.get("clipped_commands", 0)},
         "servo": servo_counters(result),
         "timing": timing_metrics(result.log, result.wall_s, result.sim_s),

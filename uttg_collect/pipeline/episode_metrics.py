@@ -74,14 +74,22 @@ def ik_metrics(log: EpisodeLog) -> dict:
     pos, rot = pos[np.isfinite(pos)], rot[np.isfinite(rot)]
     if not pos.size:
         return {}
-    return {"pos_err_mm_p95": float(np.percentile(pos, 95)), "pos_err_mm_max": float(pos.max()),
-            "rot_err_deg_p95": float(np.percentile(rot, 95)), "rot_err_deg_max": float(rot.max())}
+    return {
+        "pos_err_mm_p95": float(np.percentile(pos, 95)),
+        "pos_err_mm_max": float(pos.max()),
+        "rot_err_deg_p95": float(np.percentile(rot, 95)),
+        "rot_err_deg_max": float(rot.max()),
+    }
 
 
 def timing_metrics(log: EpisodeLog, wall_s: float, sim_s: float) -> dict:
     out = {"wall_s": float(wall_s), "realtime_factor": float(sim_s / wall_s) if wall_s > 0 else None}
     if log.command_late:
         late = 1e3 * np.asarray(log.command_late, dtype=float)
-        out.update(tick_late_ms_p50=float(np.percentile(late, 50)), tick_late_ms_p99=float(np.percentile(late, 99)),
-                   tick_late_ms_max=float(late.max()), ticks_over_1ms=int((late > 1.0).sum()))
+        out.update(
+            tick_late_ms_p50=float(np.percentile(late, 50)),
+            tick_late_ms_p99=float(np.percentile(late, 99)),
+            tick_late_ms_max=float(late.max()),
+            ticks_over_1ms=int((late > 1.0).sum()),
+        )
     return out

@@ -77,10 +77,15 @@ class InputStage:
         """
         assert self.log is not None, "reset() first"
         t = self.mapper.map(sample.t, sample.t_arrival) if self.mapper is not None else float(sample.t)
-        row = InputRow(stamp_raw=float(sample.t), stamp=t, arrival=float(sample.t_arrival), seq=sample.seq,
-                       q=None if sample.q is None else np.array(sample.q, dtype=float),
-                       poses=None if sample.poses is None else np.array(sample.poses, dtype=float),
-                       gripper=None if sample.gripper is None else np.array(sample.gripper, dtype=float))
+        row = InputRow(
+            stamp_raw=float(sample.t),
+            stamp=t,
+            arrival=float(sample.t_arrival),
+            seq=sample.seq,
+            q=None if sample.q is None else np.array(sample.q, dtype=float),
+            poses=None if sample.poses is None else np.array(sample.poses, dtype=float),
+            gripper=None if sample.gripper is None else np.array(sample.gripper, dtype=float),
+        )
         index = self.log.add_input(row)
         try:
             if not np.isfinite(t):

@@ -60,6 +60,7 @@ class PlannerSpec:
             return None
         from uttg_collect.kinematics import load_robot
         from uttg_collect.kinematics.ik import PoseIK
+
         ik = PoseIK(load_robot(self.ik_robot), dt=1.0 / self.rate_in, posture_weight=self.ik_posture_weight)
         return PoseSolver(ik, 1.0 / self.rate_in)
 
@@ -100,12 +101,20 @@ class Planner:
     def push(self, row: int, stamp: float, target: np.ndarray, now: float) -> PushResult:
         return self._push(row, stamp, now, target=np.asarray(target, dtype=float))
 
-    def push_pose(self, row: int, stamp: float, poses: np.ndarray, gripper: np.ndarray | None,
-                  now: float) -> PushResult:
+    def push_pose(
+        self, row: int, stamp: float, poses: np.ndarray, gripper: np.ndarray | None, now: float
+    ) -> PushResult:
         return self._push(row, stamp, now, poses=poses, gripper=gripper)
 
-    def _push(self, row: int, stamp: float, now: float, target: np.ndarray | None = None,
-              poses: np.ndarray | None = None, gripper: np.ndarray | None = None) -> PushResult:
+    def _push(
+        self,
+        row: int,
+        stamp: float,
+        now: float,
+        target: np.ndarray | None = None,
+        poses: np.ndarray | None = None,
+        gripper: np.ndarray | None = None,
+    ) -> PushResult:
         pos_err, rot_err, reason, solved = float("nan"), float("nan"), None, None
         try:
             if target is None:
@@ -151,8 +160,11 @@ class Planner:
         """The follower failed at ``t``: its plan finishes at rest (``last_q`` without a plan), a new follower
         starts there; returns the time of that rest (on the ``dt`` grid when given)."""
         self.counters["plan_errors"] += 1
-        logger.warning("planner: re-plan failed (%s: %s); the command finishes its plan and restarts from rest",
-                       type(err).__name__, err)
+        logger.warning(
+            "planner: re-plan failed (%s: %s); the command finishes its plan and restarts from rest",
+            type(err).__name__,
+            err,
+        )
         assert self.follower is not None
         plan = self.follower.plan()
         rest_t = max(end_time(plan), t) if plan else t

@@ -170,9 +170,12 @@ class PlannerProcess:
         self.board = PlanBoard(self._board_shm.buf)
         self.board.clear()
         self._inbox, self._outbox = ctx.Queue(), ctx.Queue()
-        self._proc = ctx.Process(target=_planner_main, name="uttg-planner", daemon=True,
-                                 args=(self._shm.name, self._board_shm.name, spec, lookahead, self._inbox,
-                                       self._outbox))
+        self._proc = ctx.Process(
+            target=_planner_main,
+            name="uttg-planner",
+            daemon=True,
+            args=(self._shm.name, self._board_shm.name, spec, lookahead, self._inbox, self._outbox),
+        )
         self._proc.start()
         self.error: str | None = None
         self._previous_episode = False
@@ -184,8 +187,9 @@ class PlannerProcess:
             try:
                 msg = self._outbox.get(timeout=max(0.01, deadline - time.monotonic()))
             except queue.Empty as err:
-                raise PlannerProcessError(f"the planner process did not answer {kind!r} within {timeout:g} s "
-                                          f"(alive: {self._proc.is_alive()})") from err
+                raise PlannerProcessError(
+                    f"the planner process did not answer {kind!r} within {timeout:g} s (alive: {self._proc.is_alive()})"
+                ) from err
             if msg[0] == "error":
                 raise PlannerProcessError(f"the planner process failed: {msg[1]}")
             if msg[0] == kind:
@@ -210,11 +214,19 @@ class PlannerProcess:
         """A joint target (``now``: unused, the child knows which tick it is computing)."""
         self._inbox.put(("push", row, float(stamp), np.asarray(target, dtype=float)))
 
-    def push_pose(self, row: int, stamp: float, poses: np.ndarray, gripper: np.ndarray | None,
-                  now: float = 0.0) -> None:
+    def push_pose(
+        self, row: int, stamp: float, poses: np.ndarray, gripper: np.ndarray | None, now: float = 0.0
+    ) -> None:
         """A pose sample: IK in the child, then ``push``."""
-        self._inbox.put(("pose", row, float(stamp), np.asarray(poses, dtype=float),
-                         None if gripper is None else np.asarray(gripper, dtype=float)))
+        self._inbox.put(
+            (
+                "pose",
+                row,
+                float(stamp),
+                np.asarray(poses, dtype=float),
+                None if gripper is None else np.asarray(gripper, dtype=float),
+            )
+        )
 
     def tick(self, k: int, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Position, velocity, acceleration of tick ``k`` if the planner has written it (never blocks)."""

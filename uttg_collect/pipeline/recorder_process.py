@@ -45,8 +45,18 @@ def _slots_view(shm: shared_memory.SharedMemory, width: int) -> tuple[np.ndarray
     return ring, progress
 
 
-def _child(env_name: str, cameras: Sequence[str], render_config, spec, resume: bool, display_names, shm_name: str,
-           nq: int, inbox, outbox) -> None:
+def _child(
+    env_name: str,
+    cameras: Sequence[str],
+    render_config,
+    spec,
+    resume: bool,
+    display_names,
+    shm_name: str,
+    nq: int,
+    inbox,
+    outbox,
+) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     with contextlib.suppress(OSError):
@@ -84,7 +94,7 @@ def _child(env_name: str, cameras: Sequence[str], render_config, spec, resume: b
             if slot[0] != next_seq:
                 return
             index, t = int(slot[1]), float(slot[2])
-            qpos, state, action = slot[3:3 + nq].copy(), slot[3 + nq:3 + nq + a].copy(), slot[3 + nq + a:].copy()
+            qpos, state, action = slot[3 : 3 + nq].copy(), slot[3 + nq : 3 + nq + a].copy(), slot[3 + nq + a :].copy()
             next_seq += 1
             progress[0] = next_seq
             if failed is not None:
@@ -146,8 +156,17 @@ def _child(env_name: str, cameras: Sequence[str], render_config, spec, resume: b
 class RecorderProcess:
     """Parent side (see module docstring)."""
 
-    def __init__(self, env_name: str, cameras: Sequence[str], render_config, spec, resume: bool = False,
-                 display_names: Sequence[str] | None = None, nq: int | None = None, timeout: float = 120.0) -> None:
+    def __init__(
+        self,
+        env_name: str,
+        cameras: Sequence[str],
+        render_config,
+        spec,
+        resume: bool = False,
+        display_names: Sequence[str] | None = None,
+        nq: int | None = None,
+        timeout: float = 120.0,
+    ) -> None:
         """``nq``: the env model's ``qpos`` size (read from the env when not given)."""
         if nq is None:
             from uttg_collect.envs import make_env
@@ -166,10 +185,23 @@ class RecorderProcess:
         self._seq = 0
         self._episode_start = 0
         self._inbox, self._outbox = ctx.Queue(), ctx.Queue()
-        self._proc = ctx.Process(target=_child, name="uttg-recorder", daemon=True,
-                                 args=(env_name, tuple(cameras), render_config, spec, resume,
-                                       None if display_names is None else tuple(display_names), self._shm.name,
-                                       self._nq, self._inbox, self._outbox))
+        self._proc = ctx.Process(
+            target=_child,
+            name="uttg-recorder",
+            daemon=True,
+            args=(
+                env_name,
+                tuple(cameras),
+                render_config,
+                spec,
+                resume,
+                None if display_names is None else tuple(display_names),
+                self._shm.name,
+                self._nq,
+                self._inbox,
+                self._outbox,
+            ),
+        )
         self._proc.start()
         self.next_index = int(self._reply("ready", timeout)[1])
         self.frames = 0
@@ -183,8 +215,9 @@ class RecorderProcess:
                 msg = self._outbox.get(timeout=min(1.0, max(0.01, deadline - time.monotonic())))
             except queue.Empty as err:
                 if not self._proc.is_alive():
-                    raise dataset_errors.DatasetError(f"the recorder process for {self.root} exited "
-                                                      f"(code {self._proc.exitcode})") from err
+                    raise dataset_errors.DatasetError(
+                        f"the recorder process for {self.root} exited (code {self._proc.exitcode})"
+                    ) from err
                 if time.monotonic() > deadline:
                     raise dataset_errors.DatasetError(f"the recorder process for {self.root} did not answer") from err
                 continue
@@ -201,13 +234,14 @@ class RecorderProcess:
         """Queue a snapshot in the shared ring (no pickling, no lock): microseconds on the servo thread."""
         if self._seq - int(self._progress[0]) >= SLOTS:
             self.error = dataset_errors.DatasetWriteError(
-                f"the recorder process for {self.root} fell {SLOTS} frames behind; frames were lost")
+                f"the recorder process for {self.root} fell {SLOTS} frames behind; frames were lost"
+            )
             return
         slot = self._ring[self._seq % SLOTS]
         slot[1], slot[2] = snapshot.index, snapshot.t
-        slot[3:3 + self._nq] = snapshot.qpos
-        slot[3 + self._nq:3 + self._nq + self._a] = snapshot.state
-        slot[3 + self._nq + self._a:] = snapshot.action
+        slot[3 : 3 + self._nq] = snapshot.qpos
+        slot[3 + self._nq : 3 + self._nq + self._a] = snapshot.state
+        slot[3 + self._nq + self._a :] = snapshot.action
         slot[0] = self._seq  # last: the slot is complete once its sequence number is there
         self._seq += 1
         self.frames = snapshot.index + 1

@@ -113,8 +113,14 @@ class Rig:
         self.groups = self.robot.actuator_groups  # each arm and gripper planned on its own
         groups = None if self.groups is None else tuple(tuple(int(j) for j in g) for g in self.groups)
         self.planner_spec = PlannerSpec(
-            config.generator.method_spec(), self.planning_limits, groups, source.nominal_rate, config.generator.rate_out,
-            ik_robot=config.robot if source.kind == "poses" else None, ik_posture_weight=config.ik.posture_weight)
+            config.generator.method_spec(),
+            self.planning_limits,
+            groups,
+            source.nominal_rate,
+            config.generator.rate_out,
+            ik_robot=config.robot if source.kind == "poses" else None,
+            ik_posture_weight=config.ik.posture_weight,
+        )
         self._local_planner = Planner(self.planner_spec)  # fails early on a bad method spec
         self.input_stage = InputStage(self.robot.action_dim, source.foreign_clock)
         self._opened = False
@@ -163,8 +169,14 @@ class Rig:
         driver = self._drivers.get(clock.kind)
         if driver is None or driver.clock is not clock:
             output = CommandOutput(self.planning_limits, self.limits, 1.0 / self.config.generator.rate_out)
-            pipeline = CommandPipeline(self.source, self.input_stage, planner, output, self.config.generator.watchdog_s,
-                                       drop_stale=clock.kind == "wall")
+            pipeline = CommandPipeline(
+                self.source,
+                self.input_stage,
+                planner,
+                output,
+                self.config.generator.watchdog_s,
+                drop_stale=clock.kind == "wall",
+            )
             if isinstance(clock, WallClock):
                 driver = WallClockDriver(pipeline, self.config.generator.rate_out, clock)
             else:
@@ -178,11 +190,19 @@ class Rig:
             "robot": self.robot.name,
             "env": self.env_name,
             "method": self.config.generator.method_spec(),
-            "rates": {"input_hz": self.source.nominal_rate, "output_hz": self.config.generator.rate_out,
-                      "dataset_fps": self.config.fps},
-            "limits": {"names": list(lim.names), "lower": lim.lower.tolist(), "upper": lim.upper.tolist(),
-                       "velocity": lim.velocity.tolist(), "acceleration": lim.acceleration.tolist(),
-                       "jerk": lim.jerk.tolist()},
+            "rates": {
+                "input_hz": self.source.nominal_rate,
+                "output_hz": self.config.generator.rate_out,
+                "dataset_fps": self.config.fps,
+            },
+            "limits": {
+                "names": list(lim.names),
+                "lower": lim.lower.tolist(),
+                "upper": lim.upper.tolist(),
+                "velocity": lim.velocity.tolist(),
+                "acceleration": lim.acceleration.tolist(),
+                "jerk": lim.jerk.tolist(),
+            },
             "cameras": list(self.cameras),
             "image_size": [self.config.height, self.config.width],
             "actuator_groups": None if self.groups is None else [list(map(int, g)) for g in self.groups],

@@ -124,8 +124,12 @@ class RecordingSession:
         tty = sys.stderr.isatty()
         while len(summary.saved) < self.settings.num_episodes:
             index = self._next_index
-            spec = EpisodeSpec(index=index, seed=self.settings.seed + index, time_limit_s=self.settings.episode_time_s,
-                               scene_poses=self.rig.source.initial_scene(index))
+            spec = EpisodeSpec(
+                index=index,
+                seed=self.settings.seed + index,
+                time_limit_s=self.settings.episode_time_s,
+                scene_poses=self.rig.source.initial_scene(index),
+            )
             self.events.clear()
             total = int(math.ceil(self.settings.episode_time_s * fps - 1e-9))
             bar: _Bar | _LogProgress
@@ -155,8 +159,11 @@ class RecordingSession:
                 break
             if empty_in_a_row >= MAX_EMPTY_IN_A_ROW:
                 summary.stop_reason = f"{empty_in_a_row} episodes in a row received no input"
-                logger.error("%d episodes in a row received no input: stopping (is the sender running and "
-                             "pointed at this host and port?)", empty_in_a_row)
+                logger.error(
+                    "%d episodes in a row received no input: stopping (is the sender running and "
+                    "pointed at this host and port?)",
+                    empty_in_a_row,
+                )
                 break
         return summary
 
@@ -168,10 +175,15 @@ class RecordingSession:
             summary.empty += 1
             received = len(result.log.inputs)
             dropped = {k: v for k, v in result.source_stats.items() if k.startswith("dropped") and v}
-            logger.warning("episode %d received NO valid input (%d sample(s) reached the pipeline, 0 accepted%s): %s",
-                           result.index, received, f"; source dropped {dropped}" if dropped else "",
-                           "saved anyway (--dataset.save_empty true)" if self.settings.save_empty else
-                           "not saved (--dataset.save_empty true keeps such episodes)")
+            logger.warning(
+                "episode %d received NO valid input (%d sample(s) reached the pipeline, 0 accepted%s): %s",
+                result.index,
+                received,
+                f"; source dropped {dropped}" if dropped else "",
+                "saved anyway (--dataset.save_empty true)"
+                if self.settings.save_empty
+                else "not saved (--dataset.save_empty true keeps such episodes)",
+            )
             if not self.settings.save_empty:
                 summary.discarded += 1
                 if self.recorder is not None:
@@ -190,13 +202,24 @@ class RecordingSession:
         self._next_index = index + 1
         summary.saved.append(index)
         summary.successes += int(result.success)
-        logger.info("episode %d saved: %d frames, %s (reward %.0f), %s, %.1fx real time", index, result.frames,
-                    status, result.max_reward, result.reason, result.realtime_factor)
+        logger.info(
+            "episode %d saved: %d frames, %s (reward %.0f), %s, %.1fx real time",
+            index,
+            result.frames,
+            status,
+            result.max_reward,
+            result.reason,
+            result.realtime_factor,
+        )
         servo = servo_counters(result)
         if servo["command_underruns"] or servo["guard_acted"]:
-            logger.warning("episode %d: the planner fell behind on %d servo ticks (sent from its published plan) "
-                           "and the output guard held %d commands to the limits; see `uttg-evaluate dataset`",
-                           index, servo["command_underruns"], servo["guard_acted"])
+            logger.warning(
+                "episode %d: the planner fell behind on %d servo ticks (sent from its published plan) "
+                "and the output guard held %d commands to the limits; see `uttg-evaluate dataset`",
+                index,
+                servo["command_underruns"],
+                servo["guard_acted"],
+            )
         return index
 
 
@@ -225,8 +248,10 @@ class _Bar:
         if n % 10 == 0:
             wall = time.perf_counter() - self.started
             ok = self.summary.successes + int(success)
-            bar.set_postfix_str(f"{t / wall if wall > 0 else 0:.1f}x real time, success {ok}/"
-                                f"{len(self.summary.saved) + 1}", refresh=False)
+            bar.set_postfix_str(
+                f"{t / wall if wall > 0 else 0:.1f}x real time, success {ok}/{len(self.summary.saved) + 1}",
+                refresh=False,
+            )
 
     def done(self, frames: int) -> None:
         self.bar.total = max(frames, 1)
@@ -251,8 +276,14 @@ class _LogProgress:
         if now - self.last >= LOG_EVERY_S:
             self.last = now
             wall = now - self.started
-            logger.info("episode %d: frame %d/%d, %.1fx real time%s", self.index, n + 1, self.total,
-                        t / wall if wall > 0 else 0.0, ", success so far" if success else "")
+            logger.info(
+                "episode %d: frame %d/%d, %.1fx real time%s",
+                self.index,
+                n + 1,
+                self.total,
+                t / wall if wall > 0 else 0.0,
+                ", success so far" if success else "",
+            )
 
     def done(self, frames: int) -> None:
         pass

@@ -52,10 +52,17 @@ def build_source(config: SourceConfig, robot_name: str) -> Source:
     if isinstance(config, PoseStreamSourceConfig):
         from uttg_collect.sources.pose_stream import PoseStreamSource
 
-        return PoseStreamSource(config.host, config.port, config.rate_hz, read_secret(config), config.max_datagram,
-                                _transform(config.base_from_sender_xyz, config.base_from_sender_rpy),
-                                workspace_radius_m=config.workspace_radius_m,
-                                workspace_margin_m=config.workspace_margin_m, robot=robot_name)
+        return PoseStreamSource(
+            config.host,
+            config.port,
+            config.rate_hz,
+            read_secret(config),
+            config.max_datagram,
+            _transform(config.base_from_sender_xyz, config.base_from_sender_rpy),
+            workspace_radius_m=config.workspace_radius_m,
+            workspace_margin_m=config.workspace_margin_m,
+            robot=robot_name,
+        )
     if isinstance(config, LeaderSourceConfig):
         return _leader(config, robot_name)
     raise SourceConfigError(f"unknown source config {type(config).__name__}")
@@ -66,8 +73,9 @@ def _replay(config: ReplaySourceConfig) -> Source:
     from uttg_collect.sources.replay import ReplaySource
 
     if bool(config.path) == bool(config.repo_id):
-        raise SourceConfigError("replay: give exactly one of --source.path FILE.npz or --source.repo_id NAME "
-                                "[--source.root DIR]")
+        raise SourceConfigError(
+            "replay: give exactly one of --source.path FILE.npz or --source.repo_id NAME [--source.root DIR]"
+        )
     episodes = load_npz(config.path) if config.path else load_lerobot(str(config.repo_id), config.root)
     if config.episodes is not None:
         bad = [i for i in config.episodes if not 0 <= i < len(episodes)]
@@ -83,8 +91,10 @@ def _leader(config: LeaderSourceConfig, robot_name: str) -> Source:
     from uttg_collect.sources.leader import LeaderSource
 
     if config.teleop is None:
-        raise SourceConfigError("leader: set the teleoperator as in LeRobot, e.g. --source.teleop.type=so101_leader "
-                                "--source.teleop.port=/dev/ttyACM0 --source.teleop.id=my_leader")
+        raise SourceConfigError(
+            "leader: set the teleoperator as in LeRobot, e.g. --source.teleop.type=so101_leader "
+            "--source.teleop.port=/dev/ttyACM0 --source.teleop.id=my_leader"
+        )
     if config.mapping == "joints":
         follower = load_robot(robot_name)
         mapper: JointMapper | FkMapper = JointMapper(config.joint_map, follower.action_names, follower.home_action)
@@ -97,9 +107,13 @@ def _leader(config: LeaderSourceConfig, robot_name: str) -> Source:
 
         leader = load_robot(config.leader_robot)
         joints = JointMapper(config.joint_map, leader.action_names, leader.home_action)
-        mapper = FkMapper(joints, ForwardKinematics(leader).from_action, leader.gripper_indices,
-                          _transform(config.base_from_leader_xyz, config.base_from_leader_rpy),
-                          anchored=config.anchor == "relative")
+        mapper = FkMapper(
+            joints,
+            ForwardKinematics(leader).from_action,
+            leader.gripper_indices,
+            _transform(config.base_from_leader_xyz, config.base_from_leader_rpy),
+            anchored=config.anchor == "relative",
+        )
     else:
         raise SourceConfigError(f"leader: mapping must be 'joints' or 'fk', got {config.mapping!r}")
     return LeaderSource(mapper, teleop_config=config.teleop, rate_hz=config.rate_hz, calibrate=config.calibrate)

@@ -55,8 +55,13 @@ class WallClockDriver:
 
     kind = "wall"
 
-    def __init__(self, pipeline: CommandPipeline, rate_out: float, clock: WallClock | None = None,
-                 max_lag_ticks: int | None = None) -> None:
+    def __init__(
+        self,
+        pipeline: CommandPipeline,
+        rate_out: float,
+        clock: WallClock | None = None,
+        max_lag_ticks: int | None = None,
+    ) -> None:
         """``max_lag_ticks``: a servo this many ticks late skips to the current tick instead of catching up
         (for a robot that only takes the newest command); None: every tick is run."""
         if not isinstance(pipeline.planner, PlannerProcess):
@@ -74,8 +79,9 @@ class WallClockDriver:
     def now(self) -> float:
         return self.clock.now()
 
-    def start_episode(self, t0: float, q0: np.ndarray, log: InputLog, episode: EpisodeContext | None,
-                      wait_for_target: bool = False) -> None:
+    def start_episode(
+        self, t0: float, q0: np.ndarray, log: InputLog, episode: EpisodeContext | None, wait_for_target: bool = False
+    ) -> None:
         """A new episode from tick ``ceil(t0 / dt)`` on; safe to call from ``on_tick``."""
         with self._lock:
             self._k0 = math.ceil(t0 / self.dt - 1e-9)

@@ -157,7 +157,9 @@ class KalmanPredictor:
         else:
             dt = t - self._t
             self._previous = (t, self._blended_state(t, self._t))
-            self._filter.predict(F=self._block(_transition(dt, order)), Q=self._block(_process_noise(dt, order, cfg.process_noise)))
+            self._filter.predict(
+                F=self._block(_transition(dt, order)), Q=self._block(_process_noise(dt, order, cfg.process_noise))
+            )
             self._filter.update(q.reshape(-1, 1))
         self._t = t
         self._samples += 1

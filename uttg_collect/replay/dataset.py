@@ -54,29 +54,37 @@ class VideoSegment:
 
 def _read_info(root: Path) -> dict[str, Any]:
     if not root.is_dir():
-        raise NotADatasetError(f"{root} does not exist or is not a directory; pass the dataset root that "
-                               "`uttg-record` printed (Dataset: ...)")
+        raise NotADatasetError(
+            f"{root} does not exist or is not a directory; pass the dataset root that "
+            "`uttg-record` printed (Dataset: ...)"
+        )
     path = root / "meta" / "info.json"
     if not path.is_file():
         raise NotADatasetError(
             f"{root} is not a LeRobot dataset: {path} is missing. A dataset recorded by {RECORD_WRITER} has "
             "meta/info.json, meta/episodes/, data/ and meta/uttg/; record one with "
-            "`uttg-record --dataset.root DIR`")
+            "`uttg-record --dataset.root DIR`"
+        )
     try:
         info = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as err:
-        raise NotADatasetError(f"{path} is not readable JSON ({err}); if the recording was interrupted, "
-                               f"repair it with `uttg-record --resume true --dataset.root {root}`") from err
+        raise NotADatasetError(
+            f"{path} is not readable JSON ({err}); if the recording was interrupted, "
+            f"repair it with `uttg-record --resume true --dataset.root {root}`"
+        ) from err
     version = str(info.get("codebase_version", "?"))
     if not version.startswith(SUPPORTED_VERSION):
         raise NotADatasetError(
             f"{root} is a LeRobot {version} dataset; uttg-replay/uttg-evaluate read v3.0 only (convert it with "
-            "`python -m lerobot.datasets.v30.convert_dataset_v21_to_v30`)")
+            "`python -m lerobot.datasets.v30.convert_dataset_v21_to_v30`)"
+        )
     features = info.get("features", {})
     for key in (STATE, ACTION):
         if key not in features:
-            raise MissingFieldError(f"{root} has no {key!r} feature (it has {sorted(features)}); replay and "
-                                    f"evaluation need both {STATE!r} and {ACTION!r}, as {RECORD_WRITER} writes")
+            raise MissingFieldError(
+                f"{root} has no {key!r} feature (it has {sorted(features)}); replay and "
+                f"evaluation need both {STATE!r} and {ACTION!r}, as {RECORD_WRITER} writes"
+            )
     return info
 
 
@@ -95,7 +103,8 @@ class RecordedDataset:
             raise NotADatasetError(
                 f"cannot read the LeRobot metadata of {self.root} (meta/episodes/*.parquet, meta/tasks.parquet): "
                 f"{type(err).__name__}: {err}. If the recording was interrupted, repair it with "
-                f"`uttg-record --resume true --dataset.root {self.root}`") from err
+                f"`uttg-record --resume true --dataset.root {self.root}`"
+            ) from err
         if self.meta.episodes is None or self.meta.total_episodes == 0:
             raise NotADatasetError(f"{self.root} has no saved episodes (meta/info.json: total_episodes = 0)")
 
@@ -123,8 +132,9 @@ class RecordedDataset:
 
     def check_episode(self, index: int) -> None:
         if not 0 <= index < self.num_episodes:
-            raise UnknownEpisodeError(f"episode {index} does not exist; {self.root} has episodes "
-                                      f"0..{self.num_episodes - 1}")
+            raise UnknownEpisodeError(
+                f"episode {index} does not exist; {self.root} has episodes 0..{self.num_episodes - 1}"
+            )
 
     def episode_length(self, index: int) -> int:
         self.check_episode(index)
@@ -137,8 +147,12 @@ class RecordedDataset:
     def video_segment(self, index: int, key: str) -> VideoSegment:
         self.check_episode(index)
         row = self.meta.episodes[index]
-        return VideoSegment(key, str(self.meta.get_video_file_path(index, key)),
-                            float(row[f"videos/{key}/from_timestamp"]), float(row[f"videos/{key}/to_timestamp"]))
+        return VideoSegment(
+            key,
+            str(self.meta.get_video_file_path(index, key)),
+            float(row[f"videos/{key}/from_timestamp"]),
+            float(row[f"videos/{key}/to_timestamp"]),
+        )
 
     # ---- reading ----------------------------------------------------------------------------------------
     def read_frames(self, index: int) -> EpisodeFrames:
@@ -148,23 +162,35 @@ class RecordedDataset:
 
         rel = self.data_file(index)
         try:
-            table = pq.read_table(self.root / rel, columns=["timestamp", "frame_index", "episode_index", STATE, ACTION],
-                                  filters=[("episode_index", "==", index)])
+            table = pq.read_table(
+                self.root / rel,
+                columns=["timestamp", "frame_index", "episode_index", STATE, ACTION],
+                filters=[("episode_index", "==", index)],
+            )
             order = np.argsort(np.asarray(table.column("frame_index").to_numpy()), kind="stable")
             timestamp = np.asarray(table.column("timestamp").to_numpy(), dtype=float)[order]
             state = np.asarray(table.column(STATE).to_pylist(), dtype=float)[order]
             action = np.asarray(table.column(ACTION).to_pylist(), dtype=float)[order]
         except (OSError, ValueError, KeyError, pa.ArrowException) as err:
-            raise EpisodeReadError(index, rel, f"unreadable parquet ({type(err).__name__}: {err}); drop the "
-                                   "episode (`uttg-evaluate dataset --drop-flagged`) or re-record it") from err
+            raise EpisodeReadError(
+                index,
+                rel,
+                f"unreadable parquet ({type(err).__name__}: {err}); drop the "
+                "episode (`uttg-evaluate dataset --drop-flagged`) or re-record it",
+            ) from err
         expected = self.episode_length(index)
         if len(timestamp) != expected:
-            raise EpisodeReadError(index, rel, f"has {len(timestamp)} frames of the episode, the metadata says "
-                                   f"{expected}; the file or meta/episodes is damaged")
+            raise EpisodeReadError(
+                index,
+                rel,
+                f"has {len(timestamp)} frames of the episode, the metadata says "
+                f"{expected}; the file or meta/episodes is damaged",
+            )
         width = len(self.action_names) or action.shape[1]
         if state.shape != (expected, width) or action.shape != (expected, width):
-            raise EpisodeReadError(index, rel, f"state/action shapes {state.shape}/{action.shape}, expected "
-                                   f"({expected}, {width})")
+            raise EpisodeReadError(
+                index, rel, f"state/action shapes {state.shape}/{action.shape}, expected ({expected}, {width})"
+            )
         return EpisodeFrames(index, timestamp, state, action, rel)
 
     def session_run(self, index: int) -> dict[str, Any]:

@@ -65,11 +65,13 @@ def plot_episode_joints(path: Path, series: EpisodeSeries, layout: ActionLayout,
         if series.input_t is not None and series.input_q is not None and len(series.input_t):
             ax.plot(series.input_t, series.input_q[:, j], "o", ms=2.5, color="tab:orange", label=series.input_label)
         if series.command_t is not None and series.command_q is not None:
-            ax.plot(series.command_t, series.command_q[:, j], "-", lw=1.0, color="tab:blue",
-                    label="command (output rate)")
+            ax.plot(
+                series.command_t, series.command_q[:, j], "-", lw=1.0, color="tab:blue", label="command (output rate)"
+            )
         else:
-            ax.plot(series.frame_t, series.action[:, j], "-", lw=1.0, color="tab:blue",
-                    label="command (dataset action)")
+            ax.plot(
+                series.frame_t, series.action[:, j], "-", lw=1.0, color="tab:blue", label="command (dataset action)"
+            )
         ax.plot(series.frame_t, series.state[:, j], "--", lw=1.0, color="black", label="measured (observation.state)")
         unit = "0..1" if layout.unit(j) == "normalized" else "rad"
         ax.set_ylabel(f"{name}\n[{unit}]", fontsize=8)
@@ -120,8 +122,13 @@ def plot_histograms(path: Path, report: DatasetReport) -> list[str]:
         else:
             pad = 0.05 * (values.max() - values.min()) or 0.5
             bins = np.linspace(values.min() - pad, values.max() + pad, 16)
-        ax.hist([values[~flagged], values[flagged]], bins=bins, stacked=True, color=[OK_COLOR, FLAG_COLOR],
-                label=["episodes", "flagged episodes"])
+        ax.hist(
+            [values[~flagged], values[flagged]],
+            bins=bins,
+            stacked=True,
+            color=[OK_COLOR, FLAG_COLOR],
+            label=["episodes", "flagged episodes"],
+        )
         scale = report.scales.get(key)
         if scale is not None:
             ax.axvline(scale.limit, color="black", ls="--", lw=1, label=_threshold_label(report))
@@ -143,8 +150,12 @@ def plot_overview(path: Path, report: DatasetReport) -> None:
     """Jerk RMS of each episode's action (log scale): flagged in red, failed as crosses, threshold dashed."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(max(6.0, 0.3 * report.num_episodes + 2), 3.6))
-    groups: dict[tuple[str, bool], tuple[list[int], list[float]]] = {("kept", False): ([], []), ("flagged", False): ([], []), ("kept", True): ([], []),
-              ("flagged", True): ([], [])}
+    groups: dict[tuple[str, bool], tuple[list[int], list[float]]] = {
+        ("kept", False): ([], []),
+        ("flagged", False): ([], []),
+        ("kept", True): ([], []),
+        ("flagged", True): ([], []),
+    }
     unreadable = []
     for q in report.episodes:
         v = q.figures.get("action_jerk_rms")
@@ -154,9 +165,12 @@ def plot_overview(path: Path, report: DatasetReport) -> None:
         key = ("flagged" if q.index in report.flags else "kept", q.figures.get("success") is False)
         groups[key][0].append(q.index)
         groups[key][1].append(v)
-    style = {("kept", False): ("o", OK_COLOR, "kept"), ("flagged", False): ("o", FLAG_COLOR, "flagged"),
-             ("kept", True): ("x", OK_COLOR, "kept, task failed"),
-             ("flagged", True): ("x", FLAG_COLOR, "flagged, task failed")}
+    style = {
+        ("kept", False): ("o", OK_COLOR, "kept"),
+        ("flagged", False): ("o", FLAG_COLOR, "flagged"),
+        ("kept", True): ("x", OK_COLOR, "kept, task failed"),
+        ("flagged", True): ("x", FLAG_COLOR, "flagged, task failed"),
+    }
     for key, (xs, ys) in groups.items():
         if xs:
             marker, color, label = style[key]
@@ -167,8 +181,15 @@ def plot_overview(path: Path, report: DatasetReport) -> None:
         ax.axhline(scale.median, color="gray", ls=":", lw=1, label="median")
     for i in unreadable:
         ax.axvline(i, color=FLAG_COLOR, lw=6, alpha=0.25)
-        ax.annotate("unreadable", (i, 0.5), xycoords=("data", "axes fraction"), rotation=90, fontsize=7,
-                    ha="center", va="center")
+        ax.annotate(
+            "unreadable",
+            (i, 0.5),
+            xycoords=("data", "axes fraction"),
+            rotation=90,
+            fontsize=7,
+            ha="center",
+            va="center",
+        )
     if any(groups[k][0] for k in groups):
         ax.set_yscale("log")
     ax.set_xlabel("episode")

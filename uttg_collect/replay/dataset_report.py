@@ -24,10 +24,26 @@ logger = logging.getLogger(__name__)
 
 #: figures summarized over episodes (mean, median, min, max)
 SUMMARY_KEYS = (
-    "action_mav", "action_jerk_rms", "command_mav", "command_jerk_rms", "latency_ms", "tracking_error_mrad",
-    "tracking_error_lag0_mrad", "max_error_mrad", "state_error_mrad", "limit_violations_command",
-    "limit_violations_action", "clipped_commands", "ik_pos_err_mm_p95", "ik_rot_err_deg_p95", "input_dropped",
-    "input_invalid", "input_rate_hz", "duration_s", "command_underruns", "guard_acted",
+    "action_mav",
+    "action_jerk_rms",
+    "command_mav",
+    "command_jerk_rms",
+    "latency_ms",
+    "tracking_error_mrad",
+    "tracking_error_lag0_mrad",
+    "max_error_mrad",
+    "state_error_mrad",
+    "limit_violations_command",
+    "limit_violations_action",
+    "clipped_commands",
+    "ik_pos_err_mm_p95",
+    "ik_rot_err_deg_p95",
+    "input_dropped",
+    "input_invalid",
+    "input_rate_hz",
+    "duration_s",
+    "command_underruns",
+    "guard_acted",
 )
 
 
@@ -52,18 +68,32 @@ class DatasetReport:
         readable = [q for q in self.episodes if q.readable]
         known = [q.figures["success"] for q in readable if q.figures.get("success") is not None]
         out: dict[str, Any] = {
-            "episodes": self.num_episodes, "readable": len(readable), "flagged": len(self.flags),
-            "successes": int(sum(known)), "success_rate": float(np.mean(known)) if known else None,
+            "episodes": self.num_episodes,
+            "readable": len(readable),
+            "flagged": len(self.flags),
+            "successes": int(sum(known)),
+            "success_rate": float(np.mean(known)) if known else None,
             "frames": int(sum(q.figures.get("frames", 0) for q in readable)),
         }
         stats = {}
         for key in SUMMARY_KEYS:
-            values = np.array([q.figures[key] for q in readable if isinstance(q.figures.get(key), (int, float))
-                               and not isinstance(q.figures.get(key), bool)], dtype=float)
+            values = np.array(
+                [
+                    q.figures[key]
+                    for q in readable
+                    if isinstance(q.figures.get(key), (int, float)) and not isinstance(q.figures.get(key), bool)
+                ],
+                dtype=float,
+            )
             values = values[np.isfinite(values)]
             if values.size:
-                stats[key] = {"mean": float(values.mean()), "median": float(np.median(values)),
-                              "min": float(values.min()), "max": float(values.max()), "episodes": int(values.size)}
+                stats[key] = {
+                    "mean": float(values.mean()),
+                    "median": float(np.median(values)),
+                    "min": float(values.min()),
+                    "max": float(values.max()),
+                    "episodes": int(values.size),
+                }
         out["figures"] = stats
         return out
 
@@ -75,17 +105,34 @@ class DatasetReport:
     def to_dict(self) -> dict[str, Any]:
         return {
             "schema": "uttg_collect.dataset_report/1",
-            "dataset": {"root": self.root, "fps": self.fps, "robot": self.robot, "episodes": self.num_episodes,
-                        "action_names": list(self.layout.names),
-                        "arm_joints": [self.layout.names[i] for i in self.layout.arm]},
+            "dataset": {
+                "root": self.root,
+                "fps": self.fps,
+                "robot": self.robot,
+                "episodes": self.num_episodes,
+                "action_names": list(self.layout.names),
+                "arm_joints": [self.layout.names[i] for i in self.layout.arm],
+            },
             "summary": self.summary(),
-            "flag_rules": {"z_threshold": self.rules.z_threshold, "flag_failed": self.rules.flag_failed,
-                           "scales": {k: {"median": s.median, "mad_log": s.mad, "flag_above": s.limit}
-                                      for k, s in self.scales.items()}},
+            "flag_rules": {
+                "z_threshold": self.rules.z_threshold,
+                "flag_failed": self.rules.flag_failed,
+                "scales": {
+                    k: {"median": s.median, "mad_log": s.mad, "flag_above": s.limit} for k, s in self.scales.items()
+                },
+            },
             "flagged": {str(i): reasons for i, reasons in sorted(self.flags.items())},
             "worst_episode": self.worst_episode(),
-            "episodes": [{"episode": q.index, "readable": q.readable, "flagged": q.index in self.flags,
-                          "problems": q.problems, **q.figures} for q in self.episodes],
+            "episodes": [
+                {
+                    "episode": q.index,
+                    "readable": q.readable,
+                    "flagged": q.index in self.flags,
+                    "problems": q.problems,
+                    **q.figures,
+                }
+                for q in self.episodes
+            ],
             "notes": self.notes,
         }
 
@@ -94,8 +141,10 @@ def _read_record(dataset: RecordedDataset, index: int, notes: set[str]) -> tuple
     try:
         return load_record(dataset.root, index), []
     except MissingFieldError as err:
-        notes.add("Some episodes have no UTTG record (meta/uttg/episodes/): success, latency, IK residuals and "
-                  "input counts are unknown for them; only the LeRobot columns were evaluated.")
+        notes.add(
+            "Some episodes have no UTTG record (meta/uttg/episodes/): success, latency, IK residuals and "
+            "input counts are unknown for them; only the LeRobot columns were evaluated."
+        )
         logger.warning("%s", err)
         return None, []
     except EpisodeReadError as err:
@@ -112,8 +161,9 @@ def _check_videos(dataset: RecordedDataset, index: int, expected: int) -> tuple[
             segment = dataset.video_segment(index, key)
             counts[key] = count_segment_frames(dataset.root, segment, dataset.fps, index)
             if counts[key] != expected:
-                problems.append(f"episode {index}: {segment.path}: {counts[key]} frames of {key} decoded, "
-                                f"expected {expected}")
+                problems.append(
+                    f"episode {index}: {segment.path}: {counts[key]} frames of {key} decoded, expected {expected}"
+                )
         except EpisodeReadError as err:
             problems.append(str(err))
         except KeyError as err:
@@ -123,8 +173,12 @@ def _check_videos(dataset: RecordedDataset, index: int, expected: int) -> tuple[
     return counts, problems
 
 
-def evaluate_dataset(dataset: RecordedDataset | str | Path, rules: FlagRules | None = None, check_videos: bool = True,
-                     progress: bool = False) -> DatasetReport:
+def evaluate_dataset(
+    dataset: RecordedDataset | str | Path,
+    rules: FlagRules | None = None,
+    check_videos: bool = True,
+    progress: bool = False,
+) -> DatasetReport:
     """Figures and flags of every episode (a path raises :class:`NotADatasetError` for a non-dataset)."""
     from tqdm import tqdm
 
@@ -144,8 +198,9 @@ def evaluate_dataset(dataset: RecordedDataset | str | Path, rules: FlagRules | N
             quality = EpisodeQuality(index, readable=False, problems=problems + [str(err)])
             if record is not None:
                 outcome = record.meta.get("outcome") or {}
-                quality.figures.update(success=outcome.get("success"), max_reward=outcome.get("max_reward"),
-                                       method=record.method)
+                quality.figures.update(
+                    success=outcome.get("success"), max_reward=outcome.get("max_reward"), method=record.method
+                )
             episodes.append(quality)
             continue
         quality = episode_quality(frames, record, layout, limits, dataset.fps)
@@ -160,6 +215,15 @@ def evaluate_dataset(dataset: RecordedDataset | str | Path, rules: FlagRules | N
     flags, scales = flag_episodes(episodes, rules)
     if len([q for q in episodes if q.readable]) < 3:
         notes.add("Fewer than 3 readable episodes: no roughness outliers can be flagged.")
-    return DatasetReport(root=str(dataset.root), fps=dataset.fps, robot=dataset.robot_type,
-                         num_episodes=dataset.num_episodes, layout=layout, episodes=episodes, flags=flags,
-                         scales=scales, rules=rules, notes=sorted(notes))
+    return DatasetReport(
+        root=str(dataset.root),
+        fps=dataset.fps,
+        robot=dataset.robot_type,
+        num_episodes=dataset.num_episodes,
+        layout=layout,
+        episodes=episodes,
+        flags=flags,
+        scales=scales,
+        rules=rules,
+        notes=sorted(notes),
+    )

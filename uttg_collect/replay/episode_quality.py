@@ -53,8 +53,9 @@ def accepted_targets(record: EpisodeRecord) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(a["input_stamp"], float)[ok], np.asarray(a["target_q"], float)[ok]
 
 
-def regenerate_commands(record: EpisodeRecord, limits: JointLimits, layout: ActionLayout, start_q: np.ndarray,
-                        duration_s: float) -> tuple[np.ndarray, np.ndarray] | None:
+def regenerate_commands(
+    record: EpisodeRecord, limits: JointLimits, layout: ActionLayout, start_q: np.ndarray, duration_s: float
+) -> tuple[np.ndarray, np.ndarray] | None:
     """The recorded method's output for the stored input, offline (no sim): ``(t (M,), q (M, A))``.
 
     The follower is built as the recording rig builds it (planning limits with the gripper margin, one
@@ -71,8 +72,11 @@ def regenerate_commands(record: EpisodeRecord, limits: JointLimits, layout: Acti
     valid = np.all(np.isfinite(a["target_q"]), axis=1) & (a["target_status"] != INVALID[0])
     if valid.sum() < 2:
         return None
-    stream = InputStream(np.asarray(a["input_stamp"], float)[valid], np.asarray(a["input_arrival"], float)[valid],
-                         np.asarray(a["target_q"], float)[valid])
+    stream = InputStream(
+        np.asarray(a["input_stamp"], float)[valid],
+        np.asarray(a["input_arrival"], float)[valid],
+        np.asarray(a["target_q"], float)[valid],
+    )
     plan_limits = planning_limits(limits, layout.grippers, float(record.meta.get("gripper_margin", 1.0)))
     groups = record.meta.get("groups") or layout.groups  # the rig plans each arm and gripper on its own
     follower = make_follower(record.method, plan_limits, rate_in, rate_out, groups)
@@ -92,25 +96,39 @@ def _latency(figures: dict, t: np.ndarray, y: np.ndarray, ref_t: np.ndarray, ref
     if window.sum() < 5:
         return
     lat = metrics.latency(t, y, ref_t[window], ref_q[window], max_lag=max_lag)
-    figures.update(latency_ms=1e3 * lat.latency, latency_at_cap=bool(lat.latency >= max_lag - 1e-3),
-                   tracking_error_mrad=1e3 * lat.error, tracking_error_lag0_mrad=1e3 * lat.error_lag0,
-                   max_error_mrad=1e3 * lat.max_error)
+    figures.update(
+        latency_ms=1e3 * lat.latency,
+        latency_at_cap=bool(lat.latency >= max_lag - 1e-3),
+        tracking_error_mrad=1e3 * lat.error,
+        tracking_error_lag0_mrad=1e3 * lat.error_lag0,
+        max_error_mrad=1e3 * lat.max_error,
+    )
 
 
 def _inputs(figures: dict, record: EpisodeRecord) -> None:
     a = record.arrays
     if "target_status" in a:
         status = np.asarray(a["target_status"])
+
         def count(codes: tuple[int, ...]) -> int:
             return int(np.isin(status, codes).sum())
 
-        figures.update(input_samples=int(len(status)), input_accepted=count(ACCEPTED + CLIPPED),
-                       input_clipped=count(CLIPPED), input_dropped=count(DROPPED), input_invalid=count(INVALID),
-                       input_not_pushed=count(NOT_PUSHED))
+        figures.update(
+            input_samples=int(len(status)),
+            input_accepted=count(ACCEPTED + CLIPPED),
+            input_clipped=count(CLIPPED),
+            input_dropped=count(DROPPED),
+            input_invalid=count(INVALID),
+            input_not_pushed=count(NOT_PUSHED),
+        )
     elif record.meta.get("inputs"):
         inputs = record.meta["inputs"]
-        figures.update(input_samples=inputs.get("samples"), input_accepted=inputs.get("accepted"),
-                       input_dropped=inputs.get("dropped"), input_invalid=inputs.get("invalid"))
+        figures.update(
+            input_samples=inputs.get("samples"),
+            input_accepted=inputs.get("accepted"),
+            input_dropped=inputs.get("dropped"),
+            input_invalid=inputs.get("invalid"),
+        )
     stamps = np.asarray(a.get("input_stamp", []), float)
     gaps = np.diff(stamps)[np.diff(stamps) > 0] if len(stamps) > 2 else np.zeros(0)
     if gaps.size:
@@ -123,8 +141,9 @@ def _inputs(figures: dict, record: EpisodeRecord) -> None:
             figures[f"{name}_max"] = float(values.max())
 
 
-def episode_quality(frames: EpisodeFrames, record: EpisodeRecord | None, layout: ActionLayout,
-                    limits: JointLimits | None, fps: float) -> EpisodeQuality:
+def episode_quality(
+    frames: EpisodeFrames, record: EpisodeRecord | None, layout: ActionLayout, limits: JointLimits | None, fps: float
+) -> EpisodeQuality:
     """Every figure of episode ``frames.index`` that its data supports (see module docstring)."""
     q = EpisodeQuality(frames.index)
     f = q.figures
@@ -141,11 +160,17 @@ def episode_quality(frames: EpisodeFrames, record: EpisodeRecord | None, layout:
         return q
     q.problems.extend(record.problems)
     outcome = record.meta.get("outcome") or {}
-    f.update(success=outcome.get("success"), max_reward=outcome.get("max_reward"), end_reason=outcome.get("reason"),
-             method=record.method, mode=record.meta.get("mode"), input_hz=record.rate("input_hz"),
-             output_hz=record.rate("output_hz"),
-             clipped_commands=(record.meta.get("sim") or {}).get("clipped_commands"),
-             **(record.meta.get("servo") or {}))
+    f.update(
+        success=outcome.get("success"),
+        max_reward=outcome.get("max_reward"),
+        end_reason=outcome.get("reason"),
+        method=record.method,
+        mode=record.meta.get("mode"),
+        input_hz=record.rate("input_hz"),
+        output_hz=record.rate("output_hz"),
+        clipped_commands=(record.meta.get("sim") or {}).get("clipped_commands"),
+        **(record.meta.get("servo") or {}),
+    )
     commands = None
     if record.has_commands:
         commands = (np.asarray(record.arrays["command_t"], float), np.asarray(record.arrays["command_q"], float))
@@ -164,9 +189,13 @@ def episode_quality(frames: EpisodeFrames, record: EpisodeRecord | None, layout:
             _latency(f, t, y, ref_t, ref_q[:, arm])
     elif record.meta.get("metrics"):  # no arrays: the recorder's own figures
         stored = record.meta["metrics"]
-        f.update(command_source="record metadata", command_mav=stored.get("mav"),
-                 command_jerk_rms=stored.get("jerk_rms"), latency_ms=stored.get("latency_ms"),
-                 tracking_error_mrad=stored.get("tracking_error_mrad"),
-                 limit_violations_command=stored.get("limit_violations"))
+        f.update(
+            command_source="record metadata",
+            command_mav=stored.get("mav"),
+            command_jerk_rms=stored.get("jerk_rms"),
+            latency_ms=stored.get("latency_ms"),
+            tracking_error_mrad=stored.get("tracking_error_mrad"),
+            limit_violations_command=stored.get("limit_violations"),
+        )
     _inputs(f, record)
     return q

@@ -50,10 +50,20 @@ def _source(dataset: RecordedDataset) -> object:
     try:
         return LeRobotDataset(dataset.repo_id, root=dataset.root, video_backend="pyav")
     except Exception as err:  # noqa: BLE001 - any unreadable file: fall back to the metadata view
-        logger.warning("LeRobot cannot open all of %s (%s: %s); copying from its metadata instead",
-                       dataset.root, type(err).__name__, err)
-        return SimpleNamespace(meta=dataset.meta, root=dataset.root, repo_id=dataset.repo_id, image_transforms=None,
-                               delta_timestamps=None, tolerance_s=1e-4)
+        logger.warning(
+            "LeRobot cannot open all of %s (%s: %s); copying from its metadata instead",
+            dataset.root,
+            type(err).__name__,
+            err,
+        )
+        return SimpleNamespace(
+            meta=dataset.meta,
+            root=dataset.root,
+            repo_id=dataset.repo_id,
+            image_transforms=None,
+            delta_timestamps=None,
+            tolerance_s=1e-4,
+        )
 
 
 def _copy_records(src: Path, dst: Path, episode_map: dict[int, int], dropped: list[int]) -> None:
@@ -70,8 +80,16 @@ def _copy_records(src: Path, dst: Path, episode_map: dict[int, int], dropped: li
     session = uttg_dir(src) / "session.json"
     if session.is_file():
         shutil.copyfile(session, uttg_dir(dst) / "session.json")
-    append_session(dst, {"filtered_copy": {"from": str(src), "dropped": dropped,
-                                           "episode_map": {str(k): v for k, v in episode_map.items()}}})
+    append_session(
+        dst,
+        {
+            "filtered_copy": {
+                "from": str(src),
+                "dropped": dropped,
+                "episode_map": {str(k): v for k, v in episode_map.items()},
+            }
+        },
+    )
 
 
 def verify_loads(root: Path, repo_id: str, episodes: int) -> int:
@@ -87,8 +105,9 @@ def verify_loads(root: Path, repo_id: str, episodes: int) -> int:
     except FilteredCopyError:
         raise
     except Exception as err:  # noqa: BLE001 - whatever LeRobot raises, the copy is not usable
-        raise FilteredCopyError(f"the filtered copy at {root} does not load with LeRobotDataset "
-                                f"({type(err).__name__}: {err})") from err
+        raise FilteredCopyError(
+            f"the filtered copy at {root} does not load with LeRobotDataset ({type(err).__name__}: {err})"
+        ) from err
     return len(loaded)
 
 
@@ -102,8 +121,10 @@ def write_filtered_copy(dataset: RecordedDataset, drop: list[int], out_root: str
         raise FilteredCopyError("no episode is flagged: nothing to drop, no copy written")
     keep = [i for i in range(dataset.num_episodes) if i not in drop]
     if not keep:
-        raise FilteredCopyError(f"every episode of {dataset.root} is flagged; a copy without them would be empty "
-                                "(use --keep-failed or a higher --z-threshold to flag fewer)")
+        raise FilteredCopyError(
+            f"every episode of {dataset.root} is flagged; a copy without them would be empty "
+            "(use --keep-failed or a higher --z-threshold to flag fewer)"
+        )
     if out_root.resolve() == dataset.root.resolve():
         raise FilteredCopyError("--drop-flagged must name a new root, not the dataset itself")
     if out_root.exists() and any(out_root.iterdir()):

@@ -36,10 +36,18 @@ def action_layout(robot: str | None, names: Sequence[str]) -> ActionLayout:
 
             config = load_robot(robot)
             if not names or tuple(config.action_names) == names:
-                return ActionLayout(tuple(config.action_names), tuple(config.arm_indices),
-                                    tuple(config.gripper_indices), tuple(config.actuator_groups))
-            logger.warning("robot %r has actions %s, the dataset %s; guessing arm joints from the names",
-                           robot, list(config.action_names), list(names))
+                return ActionLayout(
+                    tuple(config.action_names),
+                    tuple(config.arm_indices),
+                    tuple(config.gripper_indices),
+                    tuple(config.actuator_groups),
+                )
+            logger.warning(
+                "robot %r has actions %s, the dataset %s; guessing arm joints from the names",
+                robot,
+                list(config.action_names),
+                list(names),
+            )
         except Exception as err:  # noqa: BLE001 - unknown robot or unreadable URDF: fall back to names
             logger.warning("robot %r cannot be loaded (%s); guessing arm joints from the action names", robot, err)
     grippers = tuple(i for i, n in enumerate(names) if any(w in n.lower() for w in GRIPPER_WORDS))

@@ -87,5 +87,10 @@ def play_commands(
         raise
     pipe.close()
     status = env.status()
-    return PlaybackOutcome(frames=pipe.frames, success=bool(status.success), max_reward=float(status.max_reward),
-                           reason=reason, sim_s=float(env.time))
+    return PlaybackOutcome(
+        frames=pipe.frames,
+        success=bool(status.success),
+        max_reward=float(status.max_reward),
+        reason=reason,
+        sim_s=float(env.time),
+    )

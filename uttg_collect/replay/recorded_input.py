@@ -33,8 +33,14 @@ class InputRows:
         def pick(a: np.ndarray | None) -> np.ndarray | None:
             return None if a is None else a[index]
 
-        return replace(self, stamps=self.stamps[index], arrivals=self.arrivals[index], q=pick(self.q),
-                       poses=pick(self.poses), gripper=pick(self.gripper))
+        return replace(
+            self,
+            stamps=self.stamps[index],
+            arrivals=self.arrivals[index],
+            q=pick(self.q),
+            poses=pick(self.poses),
+            gripper=pick(self.gripper),
+        )
 
 
 def recorded_rows(record: EpisodeRecord) -> InputRows:
@@ -43,10 +49,14 @@ def recorded_rows(record: EpisodeRecord) -> InputRows:
     a = record.arrays
     kind = record.input_kind or "joints"
     poses = kind == "poses"
-    rows = InputRows(kind, np.asarray(a["input_stamp"], float), np.asarray(a["input_arrival"], float),
-                     q=None if poses else np.asarray(a["input_q"], float),
-                     poses=np.asarray(a["input_pose"], float) if poses else None,
-                     gripper=np.asarray(a["input_gripper"], float) if poses and "input_gripper" in a else None)
+    rows = InputRows(
+        kind,
+        np.asarray(a["input_stamp"], float),
+        np.asarray(a["input_arrival"], float),
+        q=None if poses else np.asarray(a["input_q"], float),
+        poses=np.asarray(a["input_pose"], float) if poses else None,
+        gripper=np.asarray(a["input_gripper"], float) if poses and "input_gripper" in a else None,
+    )
     return rows.take(np.argsort(rows.stamps, kind="stable"))
 
 
@@ -70,8 +80,9 @@ class RecordedInputSource(Source):
 
     name = "recorded_input"
 
-    def __init__(self, rows: InputRows, nominal_rate: float, finishes: bool,
-                 scene_poses: dict[str, np.ndarray] | None = None) -> None:
+    def __init__(
+        self, rows: InputRows, nominal_rate: float, finishes: bool, scene_poses: dict[str, np.ndarray] | None = None
+    ) -> None:
         super().__init__()
         if not nominal_rate > 0:
             raise SourceConfigError(f"input rate must be > 0 Hz, got {nominal_rate}")
@@ -91,11 +102,15 @@ class RecordedInputSource(Source):
         super().open(context)
         rows = self.rows
         if rows.q is not None and rows.q.shape[1:] != (len(context.action_names),):
-            raise SourceConfigError(f"recorded joint input has {rows.q.shape[1:]} values per sample, the robot "
-                                    f"expects {len(context.action_names)}; replay it on the robot it was recorded on")
+            raise SourceConfigError(
+                f"recorded joint input has {rows.q.shape[1:]} values per sample, the robot "
+                f"expects {len(context.action_names)}; replay it on the robot it was recorded on"
+            )
         if rows.poses is not None and rows.poses.shape[1] != context.num_end_effectors:
-            raise SourceConfigError(f"recorded pose input has {rows.poses.shape[1]} end effector(s), the robot has "
-                                    f"{context.num_end_effectors}; replay it on the robot it was recorded on")
+            raise SourceConfigError(
+                f"recorded pose input has {rows.poses.shape[1]} end effector(s), the robot has "
+                f"{context.num_end_effectors}; replay it on the robot it was recorded on"
+            )
 
     def initial_scene(self, episode_index: int) -> dict[str, np.ndarray] | None:
         return self._scene
@@ -114,8 +129,13 @@ class RecordedInputSource(Source):
             else:
                 assert rows.poses is not None  # the rows hold joints or poses
                 grip = None if rows.gripper is None else rows.gripper[i].copy()
-                sample = Sample(t=float(rows.stamps[i]), t_arrival=float(rows.arrivals[i]),
-                                poses=rows.poses[i].copy(), gripper=grip, seq=i)
+                sample = Sample(
+                    t=float(rows.stamps[i]),
+                    t_arrival=float(rows.arrivals[i]),
+                    poses=rows.poses[i].copy(),
+                    gripper=grip,
+                    seq=i,
+                )
             out.append(sample)
             self._next += 1
         self.count("samples", len(out))

@@ -61,8 +61,9 @@ class EpisodeRecord:
         """Seed and initial object poses (``env.reset`` keywords)."""
         scene = self.meta.get("scene")
         if not scene:
-            raise MissingFieldError(f"episode {self.index}: its record has no initial scene ('scene'); it is "
-                                    f"written by {RECORD_WRITER}")
+            raise MissingFieldError(
+                f"episode {self.index}: its record has no initial scene ('scene'); it is written by {RECORD_WRITER}"
+            )
         poses = {k: np.asarray(v, dtype=float) for k, v in scene.items() if k.endswith("_pose")}
         seed = scene.get("seed")
         return (int(seed) if seed is not None else None), poses
@@ -71,9 +72,14 @@ class EpisodeRecord:
         lim = self.meta.get("limits")
         if not lim:
             return None
-        return JointLimits(np.asarray(lim["lower"], float), np.asarray(lim["upper"], float),
-                           np.asarray(lim["velocity"], float), np.asarray(lim["acceleration"], float),
-                           np.asarray(lim["jerk"], float), tuple(lim.get("names", ())))
+        return JointLimits(
+            np.asarray(lim["lower"], float),
+            np.asarray(lim["upper"], float),
+            np.asarray(lim["velocity"], float),
+            np.asarray(lim["acceleration"], float),
+            np.asarray(lim["jerk"], float),
+            tuple(lim.get("names", ())),
+        )
 
     # ---- arrays -----------------------------------------------------------------------------------------
     @property
@@ -84,9 +90,11 @@ class EpisodeRecord:
     @property
     def has_input(self) -> bool:
         kind = self.input_kind
-        return ("input_stamp" in self.arrays and "input_arrival" in self.arrays
-                and ((kind == "joints" and "input_q" in self.arrays)
-                     or (kind == "poses" and "input_pose" in self.arrays)))
+        return (
+            "input_stamp" in self.arrays
+            and "input_arrival" in self.arrays
+            and ((kind == "joints" and "input_q" in self.arrays) or (kind == "poses" and "input_pose" in self.arrays))
+        )
 
     @property
     def has_commands(self) -> bool:
@@ -94,8 +102,9 @@ class EpisodeRecord:
 
     def _missing(self, what: str, keys: str) -> MissingFieldError:
         why = f" ({'; '.join(self.problems)})" if self.problems else ""
-        return MissingFieldError(f"episode {self.index}: no {what} in {self.npz_path} (arrays {keys}){why}; "
-                                 f"it is written by {RECORD_WRITER}")
+        return MissingFieldError(
+            f"episode {self.index}: no {what} in {self.npz_path} (arrays {keys}){why}; it is written by {RECORD_WRITER}"
+        )
 
     def require_input(self) -> None:
         if not self.has_input:
@@ -116,7 +125,8 @@ def load_record(root: str | Path, index: int) -> EpisodeRecord:
         raise MissingFieldError(
             f"episode {index} has no UTTG record ({rel_json}): its initial scene, rates, limits and raw operator "
             f"input are unknown. They are written by {RECORD_WRITER}; datasets from other recorders can only "
-            "be evaluated from their LeRobot columns")
+            "be evaluated from their LeRobot columns"
+        )
     try:
         meta = read_json(json_path)
     except (OSError, ValueError) as err:

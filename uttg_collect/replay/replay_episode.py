@@ -145,18 +145,38 @@ def replay_episode(dataset: RecordedDataset, index: int, options: ReplayOptions)
             method = options.method or record.method
             changed = generator_changed(record.meta.get("software"))
             if changed and not options.method:
-                logger.warning("episode %d: re-running its input with %s, but the generator may have changed: %s",
-                               index, method, changed)
+                logger.warning(
+                    "episode %d: re-running its input with %s, but the generator may have changed: %s",
+                    index,
+                    method,
+                    changed,
+                )
             if not method:
                 raise ValueError(f"episode {index}: the record names no method; pass --method")
-            settings = RerunSettings(method=method, rate_in=options.rate_in, rate_out=rate_out, fps=fps,
-                                     time_limit_s=_time_limit(record, session_config, len(frames.timestamp), fps),
-                                     cameras=(camera,) if writer else (), width=width, height=height)
+            settings = RerunSettings(
+                method=method,
+                rate_in=options.rate_in,
+                rate_out=rate_out,
+                fps=fps,
+                time_limit_s=_time_limit(record, session_config, len(frames.timestamp), fps),
+                cameras=(camera,) if writer else (),
+                width=width,
+                height=height,
+            )
             rerun = rerun_input(record, session_config, settings, sink)
-            replayed = {"success": bool(rerun.result.success), "max_reward": float(rerun.result.max_reward),
-                        "frames": sink.frames, "reason": rerun.result.reason, "input_samples": rerun.samples}
-            report_extra = {"method": method, "rate_in": rerun.rate_in, "command_metrics": rerun.metrics,
-                            "recorded_metrics": record.meta.get("metrics") or {}}
+            replayed = {
+                "success": bool(rerun.result.success),
+                "max_reward": float(rerun.result.max_reward),
+                "frames": sink.frames,
+                "reason": rerun.result.reason,
+                "input_samples": rerun.samples,
+            }
+            report_extra = {
+                "method": method,
+                "rate_in": rerun.rate_in,
+                "command_metrics": rerun.metrics,
+                "recorded_metrics": record.meta.get("metrics") or {},
+            }
         else:
             from uttg_collect.envs import make_env
             from uttg_collect.replay.playback import action_commands, play_commands
@@ -166,27 +186,52 @@ def replay_episode(dataset: RecordedDataset, index: int, options: ReplayOptions)
                 if options.rate_out and not math.isclose(rate_out, record.rate("output_hz") or rate_out):
                     raise ValueError("--rate-out cannot change the rate of --source command (the stored stream's)")
             else:
-                n_ticks = (len(record.arrays["command_t"]) if record.has_commands
-                           else int(math.ceil(len(frames.action) * rate_out / fps - 1e-9)))
+                n_ticks = (
+                    len(record.arrays["command_t"])
+                    if record.has_commands
+                    else int(math.ceil(len(frames.action) * rate_out / fps - 1e-9))
+                )
                 commands = action_commands(frames.action, fps, rate_out, n_ticks, options.interpolate)
                 report_extra = {"interpolation": "linear" if options.interpolate else "hold"}
             env = make_env(record.env)
             try:
                 env.reset(seed=seed, render=False, **poses)
-                outcome = play_commands(env, commands, rate_out, fps, len(frames.action), sink,
-                                        (camera,) if writer else (), RenderConfig(width=width, height=height))
+                outcome = play_commands(
+                    env,
+                    commands,
+                    rate_out,
+                    fps,
+                    len(frames.action),
+                    sink,
+                    (camera,) if writer else (),
+                    RenderConfig(width=width, height=height),
+                )
             finally:
                 env.close()
-            replayed = {"success": outcome.success, "max_reward": outcome.max_reward, "frames": sink.frames,
-                        "reason": outcome.reason or "end of recording"}
+            replayed = {
+                "success": outcome.success,
+                "max_reward": outcome.max_reward,
+                "frames": sink.frames,
+                "reason": outcome.reason or "end of recording",
+            }
     finally:
         if writer is not None:
             writer.close()
     outcome_rec = record.meta.get("outcome") or {}
     return ReplayReport(
-        root=str(dataset.root), episode=index, source=options.source, env=record.env, rate_out=rate_out, fps=fps,
-        recorded={"success": outcome_rec.get("success"), "max_reward": outcome_rec.get("max_reward"),
-                  "frames": len(frames.timestamp), "reason": outcome_rec.get("reason"), "method": record.method},
+        root=str(dataset.root),
+        episode=index,
+        source=options.source,
+        env=record.env,
+        rate_out=rate_out,
+        fps=fps,
+        recorded={
+            "success": outcome_rec.get("success"),
+            "max_reward": outcome_rec.get("max_reward"),
+            "frames": len(frames.timestamp),
+            "reason": outcome_rec.get("reason"),
+            "method": record.method,
+        },
         replayed=replayed,
         state_deviation=trajectory_deviation(sink.states(), frames.state, layout.names, layout.arm),
         action_deviation=trajectory_deviation(sink.actions(), frames.action, layout.names, layout.arm),

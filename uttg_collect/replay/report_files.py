@@ -33,12 +33,22 @@ def episode_series(dataset: RecordedDataset, index: int) -> EpisodeSeries:
         command_q = np.asarray(record.arrays["command_q"], float)
     input_t, input_q = accepted_targets(record)
     label = "operator input (joint target after IK)" if record.input_kind == "poses" else "operator input"
-    return EpisodeSeries(index, frame_t, frames.state, frames.action, command_t, command_q,
-                         input_t if len(input_t) else None, input_q if len(input_t) else None, label)
+    return EpisodeSeries(
+        index,
+        frame_t,
+        frames.state,
+        frames.action,
+        command_t,
+        command_q,
+        input_t if len(input_t) else None,
+        input_q if len(input_t) else None,
+        label,
+    )
 
 
-def write_report(report: DatasetReport, dataset: RecordedDataset, out_dir: str | Path,
-                 drop_command: str | None = None) -> list[Path]:
+def write_report(
+    report: DatasetReport, dataset: RecordedDataset, out_dir: str | Path, drop_command: str | None = None
+) -> list[Path]:
     """Write the report files into ``out_dir`` (created); returns their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -47,8 +57,10 @@ def write_report(report: DatasetReport, dataset: RecordedDataset, out_dir: str |
     if worst is not None:
         q = next(e for e in report.episodes if e.index == worst)
         jerk = q.figures.get("action_jerk_rms")
-        title = (f"Episode {worst} (roughest: action jerk RMS {jerk:.3g} rad/s³"
-                 f"{', flagged' if worst in report.flags else ''}): input vs command vs measured")
+        title = (
+            f"Episode {worst} (roughest: action jerk RMS {jerk:.3g} rad/s³"
+            f"{', flagged' if worst in report.flags else ''}): input vs command vs measured"
+        )
         try:
             plot_episode_joints(out / "worst_episode.png", episode_series(dataset, worst), report.layout, title)
             plots.append("worst_episode.png")

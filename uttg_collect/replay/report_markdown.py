@@ -42,15 +42,15 @@ SUMMARY_ROWS: dict[str, str] = {
 }
 PLOT_TEXT = {
     "worst_episode.png": "**Worst episode, joint by joint.** The episode with the highest jerk RMS of its action. "
-                         "Orange dots: the operator's input as joint targets (after IK for pose inputs); blue: the "
-                         "command sent at the output rate; dashed black: the measured joints stored as "
-                         "`observation.state`. Steps in blue mean an unsmoothed command; a gap between blue and "
-                         "black means the servo could not follow.",
+    "Orange dots: the operator's input as joint targets (after IK for pose inputs); blue: the "
+    "command sent at the output rate; dashed black: the measured joints stored as "
+    "`observation.state`. Steps in blue mean an unsmoothed command; a gap between blue and "
+    "black means the servo could not follow.",
     "histograms.png": "**Histograms of the per-episode figures.** Red: flagged episodes; dashed line: the "
-                      "roughness flag threshold (robust z on log MAV / log jerk). A long right tail is where "
-                      "the bad demonstrations are.",
+    "roughness flag threshold (robust z on log MAV / log jerk). A long right tail is where "
+    "the bad demonstrations are.",
     "episodes_overview.png": "**Roughness per episode.** Jerk RMS of each episode's action (log scale); red "
-                             "are flagged, crosses failed the task; dashed: the flag threshold, dotted: the median.",
+    "are flagged, crosses failed the task; dashed: the flag threshold, dotted: the median.",
 }
 
 
@@ -90,8 +90,13 @@ def render_markdown(report: DatasetReport, plots: list[str], drop_command: str |
         if stat:
             stats = " | ".join(f"{stat[k]:.4g}" for k in ("median", "mean", "min", "max"))
             lines.append(f"| {label} | {stats} |")
-    lines += ["", "## Episodes", "", "| episode | " + " | ".join(h for h, _ in COLUMNS.values()) + " |",
-              "|---:|" + "---:|" * len(COLUMNS)]
+    lines += [
+        "",
+        "## Episodes",
+        "",
+        "| episode | " + " | ".join(h for h, _ in COLUMNS.values()) + " |",
+        "|---:|" + "---:|" * len(COLUMNS),
+    ]
     for q in report.episodes:
         mark = f"**{q.index}** ⚑" if q.index in report.flags else str(q.index)
         if not q.readable:
@@ -110,7 +115,10 @@ def render_markdown(report: DatasetReport, plots: list[str], drop_command: str |
         lines += ["", "## Figures", ""]
         for name in plots:
             lines += [f"![{name}]({name})", "", PLOT_TEXT.get(name, ""), ""]
-    lines += ["", "Latency `≥300` means the lag search hit its 300 ms cap. Flag rule: robust z = "
-              f"0.6745 (log x − median) / MAD > {report.rules.z_threshold:g} on MAV or jerk RMS of the action"
-              + (", or the task failed." if report.rules.flag_failed else ".")]
+    lines += [
+        "",
+        "Latency `≥300` means the lag search hit its 300 ms cap. Flag rule: robust z = "
+        f"0.6745 (log x − median) / MAD > {report.rules.z_threshold:g} on MAV or jerk RMS of the action"
+        + (", or the task failed." if report.rules.flag_failed else "."),
+    ]
     return "\n".join(lines) + "\n"

@@ -67,13 +67,21 @@ def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSett
     defaults = RigConfig()
     sim = session_config.get("sim") or {}
     generator = session_config.get("generator") or session_config  # recorded before --generator.*: flat keys
-    ik = session_config.get("ik") or {"posture_weight": session_config.get("ik_posture_weight",
-                                                                         defaults.ik.posture_weight)}
+    ik = session_config.get("ik") or {
+        "posture_weight": session_config.get("ik_posture_weight", defaults.ik.posture_weight)
+    }
     config = RigConfig(
-        robot=record.robot or defaults.robot, env=record.env,
-        generator=GeneratorSettings(method=settings.method, rate_out=settings.rate_out,
-                                    watchdog_s=float(generator.get("watchdog_s", defaults.generator.watchdog_s))),
-        fps=settings.fps, cameras=settings.cameras, width=settings.width, height=settings.height,
+        robot=record.robot or defaults.robot,
+        env=record.env,
+        generator=GeneratorSettings(
+            method=settings.method,
+            rate_out=settings.rate_out,
+            watchdog_s=float(generator.get("watchdog_s", defaults.generator.watchdog_s)),
+        ),
+        fps=settings.fps,
+        cameras=settings.cameras,
+        width=settings.width,
+        height=settings.height,
         geom_groups=tuple(sim["geom_groups"]) if sim.get("geom_groups") else None,
         ik=IKSettings(posture_weight=ik.get("posture_weight", defaults.ik.posture_weight)),
         gripper_margin=float(record.meta.get("gripper_margin", defaults.gripper_margin)),
@@ -82,12 +90,23 @@ def rerun_input(record: EpisodeRecord, session_config: dict, settings: RerunSett
     try:
         clock = SimClock()
         rig.open_source(clock.now)
-        spec = EpisodeSpec(index=record.index, seed=seed if seed is not None else record.index,
-                           time_limit_s=settings.time_limit_s, scene_poses=poses or None)
+        spec = EpisodeSpec(
+            index=record.index,
+            seed=seed if seed is not None else record.index,
+            time_limit_s=settings.time_limit_s,
+            scene_poses=poses or None,
+        )
         result = run_episode(rig, spec, sink, clock=clock)
         metrics = command_metrics(result.log, rig.limits, settings.rate_out, rig.robot.arm_indices)
     finally:
         rig.close()
-    logger.info("re-ran episode %d: %d input samples at %g Hz through %s -> %d frames, %s", record.index, len(rows),
-                nominal, settings.method, result.frames, "success" if result.success else "no success")
+    logger.info(
+        "re-ran episode %d: %d input samples at %g Hz through %s -> %d frames, %s",
+        record.index,
+        len(rows),
+        nominal,
+        settings.method,
+        result.frames,
+        "success" if result.success else "no success",
+    )
     return RerunResult(result=result, metrics=metrics, rate_in=float(nominal), samples=len(rows))

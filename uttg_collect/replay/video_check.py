@@ -38,6 +38,9 @@ def count_segment_frames(root: Path, segment: VideoSegment, fps: float, episode:
     except EpisodeReadError:
         raise
     except (av.error.FFmpegError, OSError, ValueError) as err:
-        raise EpisodeReadError(episode, segment.path, f"video of {segment.key} cannot be decoded "
-                               f"({type(err).__name__}: {err}) after {count} frame(s)") from err
+        raise EpisodeReadError(
+            episode,
+            segment.path,
+            f"video of {segment.key} cannot be decoded ({type(err).__name__}: {err}) after {count} frame(s)",
+        ) from err
     return count

@@ -15,8 +15,14 @@ class ClockChoiceError(ConfigError):
     """A clock that cannot run this input or robot; the message says which flag to change."""
 
 
-def choose_clock(requested: str, live_source: bool, has_sim: bool, flag: str = "--clock",
-                 source_flag: str = "--source.type", source_name: str = "") -> str:
+def choose_clock(
+    requested: str,
+    live_source: bool,
+    has_sim: bool,
+    flag: str = "--clock",
+    source_flag: str = "--source.type",
+    source_name: str = "",
+) -> str:
     """``"sim"`` or ``"wall"`` for ``requested`` (auto | sim | wall).
 
     ``live_source``: the input is a person or device in real time (it needs the wall clock); ``has_sim``: a
@@ -28,8 +34,10 @@ def choose_clock(requested: str, live_source: bool, has_sim: bool, flag: str = "
     if requested == "wall" or (requested == "auto" and (live_source or not has_sim)):
         return "wall"
     if not has_sim:
-        raise ClockChoiceError(f"{flag} sim needs a simulated robot (--robot.type=uttg_sim_aloha|uttg_sim_franka); "
-                               f"use {flag} wall with other robots")
+        raise ClockChoiceError(
+            f"{flag} sim needs a simulated robot (--robot.type=uttg_sim_aloha|uttg_sim_franka); "
+            f"use {flag} wall with other robots"
+        )
     if live_source:
         what = f"{source_flag} {source_name}".strip()
         raise ClockChoiceError(f"{what} is live input: it needs {flag} wall (or auto)")

@@ -34,13 +34,17 @@ class GeneratorSettings:
 
         if self.mode not in MODES:
             raise GeneratorSettingsError(
-                f"generator.mode {self.mode!r} is not one of {', '.join(MODES)}; or give a spec as generator.method")
+                f"generator.mode {self.mode!r} is not one of {', '.join(MODES)}; or give a spec as generator.method"
+            )
         if not isinstance(self.predict, bool):
             raise GeneratorSettingsError(f"generator.predict must be true or false, got {self.predict!r}")
         for name, unit in (("rate_out", "Hz"), ("watchdog_s", "s")):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value)
-                                                                                      and value > 0):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not (math.isfinite(value) and value > 0)
+            ):
                 raise GeneratorSettingsError(f"generator.{name} must be a number > 0 [{unit}], got {value!r}")
         if self.method is not None:
             try:

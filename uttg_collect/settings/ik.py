@@ -25,6 +25,7 @@ class IKSettings:
 
     def __post_init__(self) -> None:
         w = self.posture_weight
-        if w is not None and (isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w)
-                                                                                         and w >= 0)):
+        if w is not None and (
+            isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w >= 0)
+        ):
             raise IKSettingsError(f"ik.posture_weight must be a number >= 0 (or null), got {w!r}")

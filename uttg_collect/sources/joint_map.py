@@ -55,7 +55,8 @@ class JointMapper:
     def check(self, reading: Mapping[str, object]) -> None:
         """Resolve the map against a first reading; ``SourceConfigError`` lists the keys the leader has."""
         entries = self.entries or [
-            JointMapEntry(n, n if n in reading else f"{n}.pos") for n in self.names
+            JointMapEntry(n, n if n in reading else f"{n}.pos")
+            for n in self.names
             if n in reading or f"{n}.pos" in reading
         ]
         missing = [e.key for e in entries if e.key not in reading]

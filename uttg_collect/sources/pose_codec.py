@@ -67,8 +67,16 @@ GRIPPER_SLACK = 0.5
 #: the largest UDP payload (IPv4)
 MAX_BODY_BYTES = 65507
 #: every ``kind`` a DatagramError from :func:`decode` can have
-DECODE_KINDS = ("malformed", "oversize", "non_finite", "out_of_workspace", "bad_rotation", "bad_gripper",
-                "implausible_seq", "implausible_time")
+DECODE_KINDS = (
+    "malformed",
+    "oversize",
+    "non_finite",
+    "out_of_workspace",
+    "bad_rotation",
+    "bad_gripper",
+    "implausible_seq",
+    "implausible_time",
+)
 
 
 class DatagramError(UttgError, ValueError):
@@ -129,11 +137,16 @@ def sign(body: bytes, secret: bytes) -> bytes:
     return body + b"\n" + hmac.new(secret, body, hashlib.sha256).hexdigest().encode("ascii")
 
 
-def encode(seq: int, t: float, poses: np.ndarray, gripper: np.ndarray | None = None,
-           secret: bytes | None = None) -> bytes:
+def encode(
+    seq: int, t: float, poses: np.ndarray, gripper: np.ndarray | None = None, secret: bytes | None = None
+) -> bytes:
     """A datagram for ``poses`` ``(E, 4, 4)`` (rows as nested lists) and optional ``gripper`` ``(G,)``."""
-    body = {"v": SCHEMA_VERSION, "seq": int(seq), "t": float(t),
-            "poses": [np.asarray(p, dtype=float).tolist() for p in np.asarray(poses).reshape(-1, 4, 4)]}
+    body = {
+        "v": SCHEMA_VERSION,
+        "seq": int(seq),
+        "t": float(t),
+        "poses": [np.asarray(p, dtype=float).tolist() for p in np.asarray(poses).reshape(-1, 4, 4)],
+    }
     if gripper is not None:
         body["gripper"] = np.asarray(gripper, dtype=float).reshape(-1).tolist()
     raw = json.dumps(body, separators=(",", ":")).encode("utf-8")
@@ -163,8 +176,9 @@ def _number(value: object, what: str) -> float:
         x = float(value)
     except OverflowError:  # a JSON integer beyond the double range
         assert isinstance(value, int)  # float(a float) does not overflow
-        raise DatagramError("non_finite",
-                            f"{what}: an integer of {value.bit_length()} bits does not fit a double") from None
+        raise DatagramError(
+            "non_finite", f"{what}: an integer of {value.bit_length()} bits does not fit a double"
+        ) from None
     if not math.isfinite(x):
         raise DatagramError("non_finite", f"{what} contains NaN or inf")
     return x
@@ -178,8 +192,11 @@ def _numbers(value: object, n: int, what: str) -> list[float]:
 
 def _check_translation(xyz: list[float] | np.ndarray, what: str) -> None:
     if max(abs(float(v)) for v in xyz) > MAX_COORDINATE_M:
-        raise DatagramError("out_of_workspace", f"{what} {[float(v) for v in xyz]} is beyond {MAX_COORDINATE_M} m; "
-                                                "poses are in metres in the robot base frame")
+        raise DatagramError(
+            "out_of_workspace",
+            f"{what} {[float(v) for v in xyz]} is beyond {MAX_COORDINATE_M} m; "
+            "poses are in metres in the robot base frame",
+        )
 
 
 def _quat_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
@@ -188,11 +205,13 @@ def _quat_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
     if not lo <= n <= hi:
         raise DatagramError("bad_rotation", f"quaternion norm {n:.3g} is outside [{lo}, {hi}]; send unit quaternions")
     w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def parse_pose(value: object) -> np.ndarray:
@@ -233,8 +252,9 @@ def _gripper(raw: object, num_grippers: int) -> np.ndarray:
     return np.clip(out, 0.0, 1.0)
 
 
-def decode(body: bytes, num_poses: int, num_grippers: int, workspace: Workspace | None = None,
-           max_bytes: int = MAX_BODY_BYTES) -> PoseDatagram:
+def decode(
+    body: bytes, num_poses: int, num_grippers: int, workspace: Workspace | None = None, max_bytes: int = MAX_BODY_BYTES
+) -> PoseDatagram:
     """Parse and validate a datagram body; raises :class:`DatagramError` (never anything else, for any bytes).
 
     ``workspace``: spheres the TCP targets must lie in (in the datagram's frame); None checks only
@@ -260,7 +280,9 @@ def decode(body: bytes, num_poses: int, num_grippers: int, workspace: Workspace 
         raise DatagramError("implausible_seq", f"'seq' of {seq.bit_length()} bits does not fit a signed 64-bit integer")
     t = _number(msg.get("t"), "'t' (seconds)")
     if abs(t) > MAX_ABS_STAMP_S:
-        raise DatagramError("implausible_time", f"'t' = {t:.3g} s is no clock's time stamp (|t| <= {MAX_ABS_STAMP_S:g})")
+        raise DatagramError(
+            "implausible_time", f"'t' = {t:.3g} s is no clock's time stamp (|t| <= {MAX_ABS_STAMP_S:g})"
+        )
     poses = msg.get("poses")
     if type(poses) is not list or len(poses) != num_poses:
         raise DatagramError("malformed", f"'poses' must list {num_poses} pose(s), one per end effector")

@@ -90,8 +90,7 @@ SO_TIMESTAMPNS = 35
 #: kernel stamps older than this [s] are not trusted (the wall clock jumped) and the processing time is used
 MAX_KERNEL_AGE_S = 10.0
 #: drop counters the source always reports (0 when nothing was dropped)
-DROP_KINDS = ("unauthenticated", "oversize", *[k for k in DECODE_KINDS if k != "oversize"], "replayed",
-              "out_of_order")
+DROP_KINDS = ("unauthenticated", "oversize", *[k for k in DECODE_KINDS if k != "oversize"], "replayed", "out_of_order")
 STAT_KEYS = ("received", "accepted", *[f"dropped_{k}" for k in DROP_KINDS], "errors", "resyncs", "inbox_overflow")
 
 
@@ -169,13 +168,18 @@ class PoseStreamSource(Source):
         if not 0 <= port <= 65535 or not rate_hz > 0:
             raise SourceConfigError(f"pose_stream: bad port {port} or rate {rate_hz}")
         if not 1 <= max_datagram <= MAX_BODY_BYTES:
-            raise SourceConfigError(f"pose_stream: --source.max_datagram must be 1..{MAX_BODY_BYTES} bytes, "
-                                    f"got {max_datagram}")
+            raise SourceConfigError(
+                f"pose_stream: --source.max_datagram must be 1..{MAX_BODY_BYTES} bytes, got {max_datagram}"
+            )
         if workspace_radius_m is not None and not 0 < workspace_radius_m < float("inf"):
-            raise SourceConfigError(f"pose_stream: --source.workspace_radius_m must be a positive distance in "
-                                    f"metres (or unset for the robot's reach), got {workspace_radius_m}")
+            raise SourceConfigError(
+                f"pose_stream: --source.workspace_radius_m must be a positive distance in "
+                f"metres (or unset for the robot's reach), got {workspace_radius_m}"
+            )
         if not 0 <= workspace_margin_m < float("inf"):
-            raise SourceConfigError(f"pose_stream: --source.workspace_margin_m must be >= 0 m, got {workspace_margin_m}")
+            raise SourceConfigError(
+                f"pose_stream: --source.workspace_margin_m must be >= 0 m, got {workspace_margin_m}"
+            )
         self.host, self.port, self.rate_hz = host, int(port), float(rate_hz)
         self.secret = secret
         self.max_datagram = int(max_datagram)
@@ -219,8 +223,10 @@ class PoseStreamSource(Source):
             sock.bind((self.host, self.port))
         except OSError as err:
             sock.close()
-            raise SourceStartError(f"pose_stream: cannot bind UDP {self.host}:{self.port} ({err}); is another "
-                                   "receiver running, or choose --source.port") from err
+            raise SourceStartError(
+                f"pose_stream: cannot bind UDP {self.host}:{self.port} ({err}); is another "
+                "receiver running, or choose --source.port"
+            ) from err
         sock.settimeout(0.1)
         self._kernel_stamps = False
         if sys.platform.startswith("linux"):  # arrival = when the datagram came, not when this thread got the GIL
@@ -233,8 +239,11 @@ class PoseStreamSource(Source):
         self._running = True
         self._thread = threading.Thread(target=self._receive_loop, name="uttg-pose-stream", daemon=True)
         self._thread.start()
-        logger.info("pose_stream: listening on udp://%s:%d (%s)", *self.address,
-                    "HMAC-SHA256 required" if self.secret else "loopback, unauthenticated")
+        logger.info(
+            "pose_stream: listening on udp://%s:%d (%s)",
+            *self.address,
+            "HMAC-SHA256 required" if self.secret else "loopback, unauthenticated",
+        )
 
     def _workspace(self, context: SourceContext) -> Workspace:
         """Per end effector: a sphere around its arm's base (robot base frame), see the constructor."""
@@ -246,17 +255,20 @@ class PoseStreamSource(Source):
             raise SourceConfigError(f"pose_stream: cannot bound the workspace by robot {self.robot!r}: {err}") from err
         if reaches is None:
             radius = self.workspace_radius_m if self.workspace_radius_m is not None else float("inf")
-            logger.warning("pose_stream: no robot parameter file matches the action layout, so TCP targets are "
-                           "checked only against %s m of the base origin; pass the robot to bound them by its reach",
-                           radius)
+            logger.warning(
+                "pose_stream: no robot parameter file matches the action layout, so TCP targets are "
+                "checked only against %s m of the base origin; pass the robot to bound them by its reach",
+                radius,
+            )
             return Workspace(np.zeros((context.num_end_effectors, 3)), np.full(context.num_end_effectors, radius))
         centers = np.stack([r.center for r in reaches])
         if self.workspace_radius_m is not None:
             radii: np.ndarray = np.full(len(reaches), self.workspace_radius_m)
         else:
             radii = np.array([r.reach for r in reaches]) + self.workspace_margin_m
-        logger.info("pose_stream: TCP targets farther than %s m from their arm's base are rejected",
-                    np.round(radii, 3).tolist())
+        logger.info(
+            "pose_stream: TCP targets farther than %s m from their arm's base are rejected", np.round(radii, 3).tolist()
+        )
         return Workspace(centers, radii)
 
     def _receive_loop(self) -> None:
@@ -342,14 +354,26 @@ class PoseStreamSource(Source):
                 return
         self._drop(misfit, f"seq {seq}, t {t:.6g} s against the stream's seq {track.seq}, t {track.t:.6g} s")
 
-    def _start_track(self, track: _Track, seq: int, t: float, arrival: float, poses: np.ndarray,
-                     gripper: np.ndarray | None, resync: bool) -> None:
+    def _start_track(
+        self,
+        track: _Track,
+        seq: int,
+        t: float,
+        arrival: float,
+        poses: np.ndarray,
+        gripper: np.ndarray | None,
+        resync: bool,
+    ) -> None:
         if resync and self._last_out is not None:
             last_stamp, last_arrival = self._last_out
             self._rebase = last_stamp + max(arrival - last_arrival, 1e-6) - t
             self.count("resyncs")
-            logger.warning("pose_stream: re-synchronized to the sender (seq %d, t %.6g s); %d re-synchronization(s) "
-                           "so far", seq, t, self.stats["resyncs"])
+            logger.warning(
+                "pose_stream: re-synchronized to the sender (seq %d, t %.6g s); %d re-synchronization(s) so far",
+                seq,
+                t,
+                self.stats["resyncs"],
+            )
         if self._high_water is not None and seq <= self._high_water:  # restarted counter: old seqs come again
             self._seen.clear()
             self._seen_set.clear()
@@ -364,8 +388,9 @@ class PoseStreamSource(Source):
         self._high_water = seq if self._high_water is None else max(self._high_water, seq)
         stamp = t + self._rebase
         self._last_out = (stamp, arrival)
-        if self._inbox.put(Sample(t=stamp, t_arrival=arrival, poses=self.base_from_sender @ poses, gripper=gripper,
-                                  seq=seq)):
+        if self._inbox.put(
+            Sample(t=stamp, t_arrival=arrival, poses=self.base_from_sender @ poses, gripper=gripper, seq=seq)
+        ):
             self.count("inbox_overflow")
         self.count("accepted")
 

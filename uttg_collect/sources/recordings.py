@@ -43,9 +43,10 @@ def load_npz(path: str | Path) -> list[RecordedEpisode]:
             ids = [int(e) for e in npz["episodes"]]
             keys = [k for k in npz.files if k.startswith("initial_") and k.endswith("_pose")]
             for row, ep in enumerate(ids):
-                scenes[ep] = {k[len("initial_"):]: np.asarray(npz[k][row], dtype=float) for k in keys}
-    return [RecordedEpisode(f"{path.name}#{ep.index}", ep.times, ep.values, scenes.get(ep.index) or None)
-            for ep in episodes]
+                scenes[ep] = {k[len("initial_") :]: np.asarray(npz[k][row], dtype=float) for k in keys}
+    return [
+        RecordedEpisode(f"{path.name}#{ep.index}", ep.times, ep.values, scenes.get(ep.index) or None) for ep in episodes
+    ]
 
 
 def load_lerobot(repo_id: str, root: str | Path | None) -> list[RecordedEpisode]:
@@ -60,8 +61,9 @@ def load_lerobot(repo_id: str, root: str | Path | None) -> list[RecordedEpisode]
         frame_index = np.asarray(table["frame_index"], dtype=int)
     except Exception as err:  # noqa: BLE001 - hub, parquet and schema errors all mean "cannot replay this"
         where = root or f"the Hub cache (HF_LEROBOT_HOME)/{repo_id}"
-        raise SourceStartError(f"replay: cannot read the action column of dataset {repo_id!r} at {where}: "
-                               f"{type(err).__name__}: {err}") from err
+        raise SourceStartError(
+            f"replay: cannot read the action column of dataset {repo_id!r} at {where}: {type(err).__name__}: {err}"
+        ) from err
     fps = float(dataset.fps)
     scenes = _uttg_scenes(Path(dataset.root))
     out = []

@@ -77,8 +77,9 @@ class ReplaySource(Source):
         out = []
         while self._next < len(self._stamps) and self._arrivals[self._next] <= now + 1e-9:
             i = self._next
-            out.append(Sample(t=float(self._stamps[i]), t_arrival=float(self._arrivals[i]),
-                              q=self._values[i].copy(), seq=i))
+            out.append(
+                Sample(t=float(self._stamps[i]), t_arrival=float(self._arrivals[i]), q=self._values[i].copy(), seq=i)
+            )
             self._next += 1
         self.count("samples", len(out))
         return out
@@ -88,6 +89,7 @@ class ReplaySource(Source):
 
     def describe(self) -> dict:
         info = super().describe()
-        info.update(recorded_episode=getattr(self, "_label", None), delay_ms=self.delay_s * 1e3,
-                    jitter_ms=self.jitter_s * 1e3)
+        info.update(
+            recorded_episode=getattr(self, "_label", None), delay_ms=self.delay_s * 1e3, jitter_ms=self.jitter_s * 1e3
+        )
         return info

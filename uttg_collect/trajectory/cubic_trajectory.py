@@ -86,8 +86,9 @@ class CubicTrajectory:
     def piecewise(self) -> PiecewisePolynomial:
         """The plan as plain coefficients (what the live servo evaluates when the planner falls behind)."""
         coeffs = np.stack([self.values[:-1], self._b, 0.5 * self.accelerations[:-1], self._j / 6.0], axis=1)
-        return PiecewisePolynomial.from_pieces(self.start_time + self.times[:-1], self.start_time + self.times[1:],
-                                               coeffs)
+        return PiecewisePolynomial.from_pieces(
+            self.start_time + self.times[:-1], self.start_time + self.times[1:], coeffs
+        )
 
     def jerk(self, t: float) -> FloatArray:
         """Jerk at ``t`` (constant on each piece, zero outside the plan)."""

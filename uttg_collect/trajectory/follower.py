@@ -149,8 +149,10 @@ class Follower(ABC):
         cannot be used (it would not continue the commands sent); the planner puts the follower back and
         re-plans later. Plans are immutable, so a shallow copy (containers copied) is a full snapshot.
         """
-        return {key: copy.copy(value) if isinstance(value, (deque, list, dict, FollowerStats)) else value
-                for key, value in vars(self).items()}
+        return {
+            key: copy.copy(value) if isinstance(value, (deque, list, dict, FollowerStats)) else value
+            for key, value in vars(self).items()
+        }
 
     def restore(self, checkpoint: object) -> None:
         vars(self).update(checkpoint)  # type: ignore[call-overload]

@@ -133,9 +133,7 @@ class GeneratorConfig:
 class OnlineGenerator(Follower):
     """Online UTTG generator (see module docstring). ``stats.plans`` counts re-plans."""
 
-    def __init__(
-        self, limits: JointLimits, config: GeneratorConfig, predictor: MotionPredictor | None = None
-    ) -> None:
+    def __init__(self, limits: JointLimits, config: GeneratorConfig, predictor: MotionPredictor | None = None) -> None:
         super().__init__(limits)
         self.config = config
         self.predictor = predictor
@@ -205,8 +203,12 @@ class OnlineGenerator(Follower):
                 return None
             rest = np.zeros((1, 1, self.num_joints))
             rest[0, 0] = self._hold
-            return [(columns, PiecewisePolynomial.from_pieces(np.array([self._last_time]),
-                                                              np.array([self._last_time]), rest))]
+            return [
+                (
+                    columns,
+                    PiecewisePolynomial.from_pieces(np.array([self._last_time]), np.array([self._last_time]), rest),
+                )
+            ]
         return [(columns, self._plan.piecewise().since(self._last_time))]
 
     def skip_to(self, t: float) -> None:
@@ -399,9 +401,18 @@ class OnlineGenerator(Follower):
             self._renewal_knot = float(built.knot_times[0])
             return PlanOutcome.SWITCHED
         if built.feasible:
-            move = plan_ptp(request.start_time, request.q, request.targets[0], self.limits, request.qd, request.qdd,
-                            min_duration=cfg.output_period)
-            if move.max_ratio(self.limits) <= 1.0 + 1e-6 and self.limits.contains_range(*move.position_range(), request.q):
+            move = plan_ptp(
+                request.start_time,
+                request.q,
+                request.targets[0],
+                self.limits,
+                request.qd,
+                request.qdd,
+                min_duration=cfg.output_period,
+            )
+            if move.max_ratio(self.limits) <= 1.0 + 1e-6 and self.limits.contains_range(
+                *move.position_range(), request.q
+            ):
                 self._plan = move
                 self._renewal = move.end_time
                 return PlanOutcome.MOVED

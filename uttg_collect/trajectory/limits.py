@@ -88,11 +88,18 @@ class JointLimits:
             inv_jerk=1.0 / self.jerk,
             brake_inv_acceleration=np.where(brakes, 1.0 / self.acceleration, 0.0),
             brake_ramp=np.where(brakes, ramp, -np.inf),
-            finite_velocity_or_acceleration=bool(np.isfinite(self.velocity).any() or np.isfinite(self.acceleration).any()),
+            finite_velocity_or_acceleration=bool(
+                np.isfinite(self.velocity).any() or np.isfinite(self.acceleration).any()
+            ),
             finite_jerk=bool(np.isfinite(self.jerk).any()),
         )
-        for value in (terms.inv_velocity, terms.inv_acceleration, terms.inv_jerk, terms.brake_inv_acceleration,
-                      terms.brake_ramp):
+        for value in (
+            terms.inv_velocity,
+            terms.inv_acceleration,
+            terms.inv_jerk,
+            terms.brake_inv_acceleration,
+            terms.brake_ramp,
+        ):
             value.setflags(write=False)
         return terms
 

@@ -86,11 +86,13 @@ class OutputGuard:
         v = (q - q1) / dt
         a = (q - 2 * q1 + q2) / dt**2
         j = (q - 3 * q1 + 3 * q2 - q3) / dt**3
-        return bool(np.all(np.abs(v) <= lim.velocity * tol) and np.all(np.abs(a) <= lim.acceleration * tol)
-                    and np.all(np.abs(j) <= lim.jerk * tol))
+        return bool(
+            np.all(np.abs(v) <= lim.velocity * tol)
+            and np.all(np.abs(a) <= lim.acceleration * tol)
+            and np.all(np.abs(j) <= lim.jerk * tol)
+        )
 
-    def _move_toward(self, target: FloatArray, qd: FloatArray, qdd: FloatArray,
-                     moving: bool) -> tuple[FloatArray, ...]:
+    def _move_toward(self, target: FloatArray, qd: FloatArray, qdd: FloatArray, moving: bool) -> tuple[FloatArray, ...]:
         """One tick of Ruckig's move from the sent state to ``target``: arriving with the desired velocity
         and acceleration when they are known (a plan's), else at rest."""
         lim = self.limits
@@ -103,7 +105,7 @@ class OutputGuard:
         inp.current_acceleration = np.where(np.abs(a0) < 1e-9, 0.0, np.clip(a0, -self._a_max, self._a_max)).tolist()
         inp.target_position = target.tolist()
         moving = moving and bool(np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd)))
-        for arrive_moving in ((True, False) if moving else (False,)):
+        for arrive_moving in (True, False) if moving else (False,):
             if arrive_moving:
                 inp.target_velocity = np.clip(qd, -self._v_max, self._v_max).tolist()
                 inp.target_acceleration = np.clip(qdd, -self._a_max, self._a_max).tolist()
@@ -139,7 +141,10 @@ class OutputGuard:
         inp = ruckig.InputParameter(len(q0))
         inp.control_interface = ruckig.ControlInterface.Velocity
         inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
-            self._input.max_velocity, self._input.max_acceleration, self._input.max_jerk)
+            self._input.max_velocity,
+            self._input.max_acceleration,
+            self._input.max_jerk,
+        )
         inp.current_position, inp.current_velocity, inp.current_acceleration = q0.tolist(), v0.tolist(), a0.tolist()
         inp.target_velocity = [0.0] * len(q0)
         inp.target_acceleration = [0.0] * len(q0)

@@ -97,8 +97,9 @@ class PiecewisePolynomial:
     def then(self, other: PiecewisePolynomial) -> PiecewisePolynomial:
         """This plan up to ``other``'s start, then ``other``."""
         head = self.until(float(other.breaks[0]))
-        return PiecewisePolynomial(np.concatenate([head.breaks[:-1], other.breaks]),
-                                   np.concatenate([head.coeffs, other.coeffs]))
+        return PiecewisePolynomial(
+            np.concatenate([head.breaks[:-1], other.breaks]), np.concatenate([head.coeffs, other.coeffs])
+        )
 
     def since(self, t: float) -> PiecewisePolynomial:
         """The pieces still to run at ``t`` (the whole plan if ``t`` is before its start)."""

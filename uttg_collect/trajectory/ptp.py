@@ -68,7 +68,9 @@ class QuinticTrajectory:
         self.start_time = float(start_time)
         self.duration = float(duration)
         self.qf = np.asarray(qf, dtype=float).copy()
-        self.coeffs = _coefficients(np.asarray(q0, float), np.asarray(v0, float), np.asarray(a0, float), self.qf, duration)
+        self.coeffs = _coefficients(
+            np.asarray(q0, float), np.asarray(v0, float), np.asarray(a0, float), self.qf, duration
+        )
 
     @property
     def end_time(self) -> float:
@@ -91,8 +93,9 @@ class QuinticTrajectory:
 
     def piecewise(self) -> PiecewisePolynomial:
         """The move as one piece of plain coefficients (see :mod:`uttg_collect.trajectory.piecewise`)."""
-        return PiecewisePolynomial.from_pieces(np.array([self.start_time]), np.array([self.end_time]),
-                                               self.coeffs[None])
+        return PiecewisePolynomial.from_pieces(
+            np.array([self.start_time]), np.array([self.end_time]), self.coeffs[None]
+        )
 
     def position_range(self) -> tuple[FloatArray, FloatArray]:
         """Exact minimum and maximum position per joint over the move."""

@@ -103,7 +103,9 @@ class SplineSolver:
         self.intervals = self._features[0, 1:-1]
         self.inv_row = self._inv_pad[1:]
         # [feature, knot k or k+1, k] as a view: entry (f, s, k) is features[f, k + s].
-        self._shifted: FloatArray = np.ndarray((3, 2, n1), buffer=self._features, strides=(self._features.strides[0], 8, 8))
+        self._shifted: FloatArray = np.ndarray(
+            (3, 2, n1), buffer=self._features, strides=(self._features.strides[0], 8, 8)
+        )
         self._weights = _constant_weights(n1).copy()
         self._lam_p = np.zeros(n1 + 2)  # lambda p padded: [0, lambda p, 0]
         self._products = np.empty((6, 3, 2, n1))
@@ -148,7 +150,6 @@ class SplineSolver:
         self._cw_flat = self._cw.reshape(-1)
         self.stacked = np.empty((2, num_joints, n1))
         self.values_by_joint, self.accelerations_by_joint = self.stacked[0], self.stacked[1]
-
 
     def load(
         self,
@@ -218,8 +219,9 @@ class SplineSolver:
         self._rhs_q += self._d
         _, sol_m, info = lapack.dpbsv(self._band, self._rhs.T)
         if info != 0:
-            raise SplineError(f"M = A + lambda C P C is not positive definite (LAPACK info {info}); "
-                              "check intervals and weights")
+            raise SplineError(
+                f"M = A + lambda C P C is not positive definite (LAPACK info {info}); check intervals and weights"
+            )
         sol_m = sol_m.T  # (J + 2, N + 1), C-contiguous
         num_joints, lam = self.num_joints, self.lam
         m_free, y = sol_m[:num_joints], sol_m[num_joints:]

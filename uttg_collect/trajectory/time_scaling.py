@@ -40,7 +40,11 @@ class ScaledPlan:
 
 
 def piece_ratios(
-    peaks: PiecePeaks, limits: JointLimits, use_jerk: bool = True, v0: FloatArray | None = None, a0: FloatArray | None = None
+    peaks: PiecePeaks,
+    limits: JointLimits,
+    use_jerk: bool = True,
+    v0: FloatArray | None = None,
+    a0: FloatArray | None = None,
 ) -> FloatArray:
     """``(N,)`` slow-down factor each piece needs (``<= 1`` means within limits).
 
@@ -209,8 +213,9 @@ def solve_within_limits(
             return ScaledPlan(solver.solution(), worst, iterations)
         if iterations < LOCAL_ITERATIONS:
             # Local stretch factors lie in [1, MAX_LOCAL_STEP] (1 for NaN ratios): intervals stay valid.
-            np.multiply(intervals, np.minimum(ratios * OVERSHOOT, MAX_LOCAL_STEP), out=intervals,
-                        where=ratios > threshold)
+            np.multiply(
+                intervals, np.minimum(ratios * OVERSHOOT, MAX_LOCAL_STEP), out=intervals, where=ratios > threshold
+            )
         else:
             factor = max(worst * OVERSHOOT, MIN_GLOBAL_STEP)
             if factor != factor:  # NaN ratios: NaN intervals, which the refit would reject

@@ -39,8 +39,10 @@ def gilbert_elliott(n: int, loss: float, burst: float, rng: np.random.Generator)
     r = 1.0 / burst
     p = loss * r / (1.0 - loss)
     if p > 1.0:
-        raise ValueError(f"loss {loss:g} with mean burst {burst:g} needs P(good->bad) = {p:.3g} > 1; "
-                         "give longer bursts or a lower rate")
+        raise ValueError(
+            f"loss {loss:g} with mean burst {burst:g} needs P(good->bad) = {p:.3g} > 1; "
+            "give longer bursts or a lower rate"
+        )
     lost = np.zeros(n, dtype=bool)
     state_bad = rng.random() < loss  # start in the stationary distribution
     k = 0
@@ -69,8 +71,10 @@ class Jitter:
         if self.kind == "uniform" and not (math.isfinite(self.width_s) and self.width_s >= 0):
             raise ValueError(f"uniform jitter width must be >= 0 ms, got {1000 * self.width_s!r}")
         if self.kind == "lognormal" and not (0 < self.median_s < self.p99_s < math.inf):
-            raise ValueError("lognormal jitter needs 0 < median < p99 (ms), got "
-                             f"median={1000 * self.median_s:g}, p99={1000 * self.p99_s:g}")
+            raise ValueError(
+                "lognormal jitter needs 0 < median < p99 (ms), got "
+                f"median={1000 * self.median_s:g}, p99={1000 * self.p99_s:g}"
+            )
 
     @property
     def sigma(self) -> float:

@@ -26,8 +26,10 @@ def prepare(robot, loaded: list, pose_file: bool, cond: Condition, rate_in: floa
     from uttg_collect.evaluation.pose_inputs import solve_episodes
 
     if pose_file and cond.space == "joint" and not cond.is_clean:
-        raise ConfigError(f"--condition {cond.name} degrades joints, but the input holds poses; give a joint "
-                          "recording or a pose condition (phone-wifi, vr-wifi, vision-hand)")
+        raise ConfigError(
+            f"--condition {cond.name} degrades joints, but the input holds poses; give a joint "
+            "recording or a pose condition (phone-wifi, vr-wifi, vision-hand)"
+        )
     if cond.space == "pose":
         poses = loaded if pose_file else fk_pose_episodes(robot, loaded)
         episodes, inputs, truths, summary = pose_condition_inputs(robot, poses, cond, rate_in)
@@ -50,5 +52,12 @@ def fk_pose_episodes(robot, episodes: list) -> list:
 
     fk, clip = ForwardKinematics(robot), robot.action_limits().clip_position
     grip = list(robot.gripper_indices)
-    return [PoseEpisode(ep.index, ep.times, fk.from_action(np.array([clip(a)[0] for a in ep.values])),
-                        ep.values[:, grip] if grip else None) for ep in episodes]
+    return [
+        PoseEpisode(
+            ep.index,
+            ep.times,
+            fk.from_action(np.array([clip(a)[0] for a in ep.values])),
+            ep.values[:, grip] if grip else None,
+        )
+        for ep in episodes
+    ]

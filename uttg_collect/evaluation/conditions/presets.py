@@ -27,7 +27,9 @@ class Condition:
     name: str
     space: Literal["joint", "pose"]
     rate: float | None = None  # device rate [Hz]; None = --rate-in
-    stamps: Literal["sender", "arrival"] = "sender"  # "sender": the device's sample time; "arrival": the reader's clock on receipt
+    stamps: Literal["sender", "arrival"] = (
+        "sender"  # "sender": the device's sample time; "arrival": the reader's clock on receipt
+    )
     noise_mrad: float = 0.0  # joint: Gaussian, per joint
     noise_mm: float = 0.0  # pose: Gaussian, per position axis
     noise_deg: float = 0.0  # pose: Gaussian rotation vector, per axis
@@ -64,17 +66,33 @@ class Network(TypedDict):
 
 
 #: network model of the Wi-Fi conditions (WebSocket over Wi-Fi, docs/benchmarks.md)
-WIFI = Network(stamps="arrival", delay_s=0.0, jitter=Jitter("lognormal", median_s=0.007, p99_s=0.060),
-               loss=0.01, loss_burst=4.0, transport="tcp")
+WIFI = Network(
+    stamps="arrival",
+    delay_s=0.0,
+    jitter=Jitter("lognormal", median_s=0.007, p99_s=0.060),
+    loss=0.01,
+    loss_burst=4.0,
+    transport="tcp",
+)
 
 PRESETS: dict[str, Condition] = {
     "clean": CLEAN,
     "leader-usb": Condition("leader-usb", "joint", stamps="sender", read_s=0.0010, delay_s=0.0010),
     "phone-wifi": Condition("phone-wifi", "pose", rate=30.0, noise_mm=1.0, noise_deg=0.3, **WIFI),
     "vr-wifi": Condition("vr-wifi", "pose", rate=72.0, noise_mm=0.5, noise_deg=0.1, **WIFI),
-    "vision-hand": Condition("vision-hand", "pose", rate=30.0, stamps="arrival", noise_mm=5.0, noise_deg=2.0,
-                             delay_s=0.030, jitter=Jitter("lognormal", median_s=0.003, p99_s=0.015),
-                             outlier_rate=0.01, outlier_mm=30.0, outlier_deg=15.0),
+    "vision-hand": Condition(
+        "vision-hand",
+        "pose",
+        rate=30.0,
+        stamps="arrival",
+        noise_mm=5.0,
+        noise_deg=2.0,
+        delay_s=0.030,
+        jitter=Jitter("lognormal", median_s=0.003, p99_s=0.015),
+        outlier_rate=0.01,
+        outlier_mm=30.0,
+        outlier_deg=15.0,
+    ),
 }
 
 JOINT_ONLY = ("noise_mrad",)
@@ -90,11 +108,16 @@ def resolve_condition(name: str, **overrides) -> Condition:
     wrong = [k for k in given if k in (POSE_ONLY if base.space == "joint" else JOINT_ONLY)]
     if wrong:
         flags = ", ".join("--" + k.replace("_", "-") for k in wrong)
-        other = "a pose condition (phone-wifi, vr-wifi, vision-hand)" if base.space == "joint" else (
-            "a joint condition (clean, leader-usb)")
+        other = (
+            "a pose condition (phone-wifi, vr-wifi, vision-hand)"
+            if base.space == "joint"
+            else ("a joint condition (clean, leader-usb)")
+        )
         verb = "apply" if len(wrong) > 1 else "applies"
-        raise ConditionError(f"{flags} {verb} to {'poses' if base.space == 'joint' else 'joints'}, but --condition "
-                             f"{name} streams {base.space}s; drop {flags} or choose {other}")
+        raise ConditionError(
+            f"{flags} {verb} to {'poses' if base.space == 'joint' else 'joints'}, but --condition "
+            f"{name} streams {base.space}s; drop {flags} or choose {other}"
+        )
     cond = dataclasses.replace(base, **given)
     _check(cond)
     return cond
@@ -110,11 +133,13 @@ def _check(c: Condition) -> None:
     if c.transport not in ("tcp", "udp"):
         raise ConditionError(f"transport {c.transport!r}: choose tcp or udp")
     if not 0.0 <= c.loss < 1.0 or not c.loss_burst >= 1.0:
-        raise ConditionError(f"--loss {c.loss:g}:{c.loss_burst:g}: give RATE in [0, 1) and a mean burst >= 1 "
-                             "message, e.g. --loss 0.01:4")
+        raise ConditionError(
+            f"--loss {c.loss:g}:{c.loss_burst:g}: give RATE in [0, 1) and a mean burst >= 1 message, e.g. --loss 0.01:4"
+        )
     if c.loss and c.loss * (1.0 / c.loss_burst) / (1.0 - c.loss) > 1.0:
-        raise ConditionError(f"--loss {c.loss:g}:{c.loss_burst:g} cannot be a Gilbert-Elliott chain; "
-                             "give longer bursts for this rate")
+        raise ConditionError(
+            f"--loss {c.loss:g}:{c.loss_burst:g} cannot be a Gilbert-Elliott chain; give longer bursts for this rate"
+        )
 
 
 def parse_loss(text: str) -> tuple[float, float]:

@@ -118,12 +118,12 @@ def pose_condition_inputs(robot, pose_episodes: list, cond: Condition, rate: flo
         references.append(Episode(ep.index, ref.timestamp, ref.action))
         tau = device_times(float(ep.times[0]), float(ep.times[-1]), rate)
         poses = perturb_poses(interpolate_poses(ep.times, ep.poses, tau), cond, rng)
-        grip = None if ep.gripper is None else np.column_stack(
-            [np.interp(tau, ep.times, g) for g in ep.gripper.T])
+        grip = None if ep.gripper is None else np.column_stack([np.interp(tau, ep.times, g) for g in ep.gripper.T])
         tm = timing(cond, tau, rng)
         k = tm.kept
-        sol = solve_pose_stream(PoseIK(robot, dt=1.0 / rate), tm.stamps[k], poses[k],
-                                None if grip is None else grip[k], robot.home_action)
+        sol = solve_pose_stream(
+            PoseIK(robot, dt=1.0 / rate), tm.stamps[k], poses[k], None if grip is None else grip[k], robot.home_action
+        )
         inputs[ep.index] = InputStream(stamps=sol.timestamp, arrivals=tm.arrivals[k][sol.valid], values=sol.action)
         truths[ep.index] = (tau, reference_at(ref.timestamp, ref.action, tau))
         pos.append(sol.pos_err_mm)

@@ -163,12 +163,21 @@ class ScriptedSource(Source):
         out: list[Sample] = []
         while not self._done and self._next_stamp + self.latency_s <= now + 1e-9:
             t = self._next_stamp
-            self._grips = [*self._grips[-GRIP_STILL_SAMPLES + 1:],
-                           np.asarray(self._scene.measured_action())[list(self.context.gripper_indices)]]
+            self._grips = [
+                *self._grips[-GRIP_STILL_SAMPLES + 1 :],
+                np.asarray(self._scene.measured_action())[list(self.context.gripper_indices)],
+            ]
             frame = self._keyframe_at(t)
             poses = self._noise.perturb(t, frame.poses)
-            out.append(Sample(t=t, t_arrival=t + self.latency_s, poses=poses, gripper=np.clip(frame.gripper, 0, 1),
-                              seq=self._sample_index))
+            out.append(
+                Sample(
+                    t=t,
+                    t_arrival=t + self.latency_s,
+                    poses=poses,
+                    gripper=np.clip(frame.gripper, 0, 1),
+                    seq=self._sample_index,
+                )
+            )
             self._sample_index += 1
             nominal = self._sample_index / self.rate_hz
             self._next_stamp = max(t + 0.2 / self.rate_hz, nominal + self._noise.stamp_jitter())
@@ -183,6 +192,9 @@ class ScriptedSource(Source):
 
     def describe(self) -> dict:
         info = super().describe()
-        info.update(script=type(self.script).__name__ if self.script else None, latency_ms=self.latency_s * 1e3,
-                    noise=dict(vars(self.noise_config)))
+        info.update(
+            script=type(self.script).__name__ if self.script else None,
+            latency_ms=self.latency_s * 1e3,
+            noise=dict(vars(self.noise_config)),
+        )
         return info
