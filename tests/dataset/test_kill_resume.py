@@ -65,7 +65,7 @@ def test_sigkill_mid_recording_then_load_and_resume(tmp_path, clock: str) -> Non
     assert committed >= 2
     try:  # usually loads as is; a kill during a save needs the repair that --resume runs
         ds = load(root)
-    except Exception:
+    except Exception:  # noqa: BLE001
         repair(root)
         ds = load(root)
     assert ds.num_episodes == committed and len(ds) == 15 * committed

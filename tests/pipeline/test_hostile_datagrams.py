@@ -278,7 +278,7 @@ def _flood_process(
             sender.send(want_valid=valid)
             sent.value = sender.sent
         results.put((dict(sender.expected), sender.valid_seqs, None))
-    except BaseException as err:
+    except BaseException as err:  # noqa: BLE001 - reported by the test
         results.put(({}, [], repr(err)))
     finally:
         sender.close()

@@ -196,7 +196,7 @@ class _Run:
                 continue
             try:
                 getattr(obj, method)()
-            except Exception as err:
+            except Exception as err:  # noqa: BLE001 - closing the rest matters more; the user is told
                 logger.warning("closing the %s failed: %s: %s", what, type(err).__name__, err)
 
     def report(self, cfg, events) -> int:
@@ -242,7 +242,7 @@ def _dataset_loads(repo_id: str, root: Path) -> bool:
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
         LeRobotDataset(repo_id, root=root, video_backend="pyav")
-    except Exception as err:
+    except Exception as err:  # noqa: BLE001 - any failure means: do not promise that it loads
         logger.warning("the dataset at %s does not load with LeRobotDataset (%s: %s)", root, type(err).__name__, err)
         return False
     return True
@@ -389,7 +389,7 @@ def _try_repair(root: Path) -> None:
 
     try:
         logger.info(repair(root).summary())
-    except Exception as err:
+    except Exception as err:  # noqa: BLE001 - the user is told to run --resume true anyway
         logger.warning("could not tidy %s now (%s); `uttg-record --resume true` will", root, err)
 
 

@@ -75,7 +75,7 @@ def _episode_rows(root: Path, report: RepairReport) -> tuple[dict[int, dict], di
     for path in sorted((root / "meta" / "episodes").glob("chunk-*/file-*.parquet")):
         try:
             table = pq.read_table(path)
-        except Exception:
+        except Exception:  # noqa: BLE001 - pyarrow raises several types for a torn file
             _remove(path, root, report)
             continue
         for row in table.to_pylist():
@@ -96,7 +96,7 @@ def _readable_parquet(path: Path) -> bool:
     try:
         pq.read_metadata(path)
         return True
-    except Exception:
+    except Exception:  # noqa: BLE001
         return False
 
 

@@ -84,5 +84,5 @@ def _wait_quietly(future: Future[Images]) -> None:
     """Wait for a render whose images nobody wants; its error (if any) recurs on the next render requested."""
     try:
         future.result()
-    except Exception:
+    except Exception:  # noqa: BLE001 - the dropped render's failure is not this caller's
         pass

@@ -98,7 +98,7 @@ class CommandPipeline:
             return 0
         try:
             samples = self.source.poll(now)
-        except Exception as err:
+        except Exception as err:  # noqa: BLE001 - a crashing source ends its input, never the robot
             self.fail(f"{self.source.name} source crashed in poll(): {type(err).__name__}: {err}")
             return 0
         for sample in samples:

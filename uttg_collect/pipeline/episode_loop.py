@@ -140,7 +140,7 @@ def run_episode(
         pipeline.stop()
     try:
         pipe.close()
-    except BaseException as err:
+    except BaseException as err:  # noqa: BLE001 - raised below, after the planner is told
         pipe_error = err
     follower_stats, late_results = pipeline.planner.end()
     pipeline.record(late_results, env.time)

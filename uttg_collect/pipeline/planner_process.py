@@ -146,7 +146,7 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
                 active = False
             elif kind == "quit":
                 return
-    except BaseException as err:
+    except BaseException as err:  # noqa: BLE001 - reported to the parent, which ends the episode
         outbox.put(("error", f"{type(err).__name__}: {err}"))
     finally:
         ring = None  # release the view before the segment is closed

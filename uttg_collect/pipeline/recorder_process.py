@@ -77,7 +77,7 @@ def _child(
         data = mujoco.MjData(env.model)
         recorder = DatasetRecorder(spec, resume=resume)
         display = make_display(display_names is not None, tuple(display_names or ()))
-    except BaseException as err:
+    except BaseException as err:  # noqa: BLE001 - the parent re-raises it
         outbox.put(("error", type(err).__name__, str(err)))
         return
     shm = shared_memory.SharedMemory(name=shm_name)
@@ -110,7 +110,7 @@ def _child(
                 if display is not None:
                     display.add_frame(frame)
                 frames = index + 1
-            except BaseException as err:
+            except BaseException as err:  # noqa: BLE001 - reported at the next flush
                 failed = f"{type(err).__name__}: {err}"
 
     try:
@@ -144,7 +144,7 @@ def _child(
                     recorder.close()
                     outbox.put(("closed",))
                     return
-            except BaseException as err:
+            except BaseException as err:  # noqa: BLE001 - reported; a write error ends the session upstream
                 outbox.put(("error", type(err).__name__, str(err)))
     finally:
         ring = progress = None  # type: ignore[assignment]  # release the views before the segment is closed

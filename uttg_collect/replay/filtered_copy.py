@@ -49,7 +49,7 @@ def _source(dataset: RecordedDataset) -> object:
 
     try:
         return LeRobotDataset(dataset.repo_id, root=dataset.root, video_backend="pyav")
-    except Exception as err:
+    except Exception as err:  # noqa: BLE001 - any unreadable file: fall back to the metadata view
         logger.warning(
             "LeRobot cannot open all of %s (%s: %s); copying from its metadata instead",
             dataset.root,
@@ -104,7 +104,7 @@ def verify_loads(root: Path, repo_id: str, episodes: int) -> int:
         loaded[len(loaded) - 1]
     except FilteredCopyError:
         raise
-    except Exception as err:
+    except Exception as err:  # noqa: BLE001 - whatever LeRobot raises, the copy is not usable
         raise FilteredCopyError(
             f"the filtered copy at {root} does not load with LeRobotDataset ({type(err).__name__}: {err})"
         ) from err

@@ -48,7 +48,7 @@ def action_layout(robot: str | None, names: Sequence[str]) -> ActionLayout:
                 list(config.action_names),
                 list(names),
             )
-        except Exception as err:
+        except Exception as err:  # noqa: BLE001 - unknown robot or unreadable URDF: fall back to names
             logger.warning("robot %r cannot be loaded (%s); guessing arm joints from the action names", robot, err)
     grippers = tuple(i for i, n in enumerate(names) if any(w in n.lower() for w in GRIPPER_WORDS))
     arm = tuple(i for i in range(len(names)) if i not in grippers)

@@ -75,13 +75,13 @@ class LeaderSource(Source):
 
             try:
                 self.teleop = make_teleoperator_from_config(self.teleop_config)
-            except Exception as err:
+            except Exception as err:  # noqa: BLE001 - LeRobot raises ValueError/ImportError/device errors
                 raise SourceStartError(f"leader: cannot create teleoperator {self.device}: {err}") from err
         try:
             if not getattr(self.teleop, "is_connected", False):
                 self.teleop.connect(calibrate=self.calibrate)
             first = self.teleop.get_action()
-        except Exception as err:
+        except Exception as err:  # noqa: BLE001
             raise SourceStartError(f"leader: cannot connect to {self.device}: {type(err).__name__}: {err}") from err
         checker = self.mapper.joints if isinstance(self.mapper, FkMapper) else self.mapper
         checker.check(first)
@@ -100,7 +100,7 @@ class LeaderSource(Source):
             before = self.context.now()
             try:
                 reading = teleop.get_action()
-            except Exception as err:
+            except Exception as err:  # noqa: BLE001 - any device error counts; too many in a row is fatal
                 errors += 1
                 self.count("read_errors")
                 if errors >= self.max_errors:
