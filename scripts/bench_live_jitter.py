@@ -29,13 +29,13 @@ import numpy as np
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
-import uttg_collect.envs  # noqa: E402,F401
-from uttg_collect.pipeline.clocks import WallClock  # noqa: E402
-from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
-from uttg_collect.pipeline.episode_loop import run_episode  # noqa: E402
-from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
-from uttg_collect.settings import GeneratorSettings  # noqa: E402
-from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
+import uttg_collect.envs  # noqa: F401  (headless GL before mujoco)
+from uttg_collect.pipeline.clocks import WallClock
+from uttg_collect.pipeline.episode import EpisodeSpec
+from uttg_collect.pipeline.episode_loop import run_episode
+from uttg_collect.pipeline.rig import Rig, RigConfig
+from uttg_collect.settings import GeneratorSettings
+from uttg_collect.sources.scripted.operator import ScriptedSource
 
 
 def baseline(rate: float, seconds: float = 3.0) -> dict:

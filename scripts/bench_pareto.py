@@ -21,14 +21,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_stream import machine  # noqa: E402
+from bench_stream import machine
 
-from uttg_collect.evaluation.conditions import resolve_condition  # noqa: E402
-from uttg_collect.evaluation.conditions.prepare import prepare  # noqa: E402
-from uttg_collect.evaluation.plots import plot_pareto  # noqa: E402
-from uttg_collect.evaluation.recording import load_joint_stream  # noqa: E402
-from uttg_collect.evaluation.stream import MAX_LAG_S, benchmark  # noqa: E402
-from uttg_collect.kinematics.robot_config import load_robot  # noqa: E402
+from uttg_collect.evaluation.conditions import resolve_condition
+from uttg_collect.evaluation.conditions.prepare import prepare
+from uttg_collect.evaluation.plots import plot_pareto
+from uttg_collect.evaluation.recording import load_joint_stream
+from uttg_collect.evaluation.stream import MAX_LAG_S, benchmark
+from uttg_collect.kinematics.robot_config import load_robot
 
 ONE_EURO = [f"oneeuro:min_cutoff={c:g}:beta={b:g}" for c in (0.3, 1.0, 3.0) for b in (4, 16, 64, 256)]
 METHODS = ["linear", "lerobot-linear", "ruckig", *ONE_EURO, "uttg-smooth", "uttg-fast"]

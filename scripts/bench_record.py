@@ -24,12 +24,12 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
-import uttg_collect.envs  # noqa: E402,F401  (headless GL before mujoco)
-from uttg_collect.pipeline.episode import EpisodeSpec  # noqa: E402
-from uttg_collect.pipeline.episode_loop import run_episode  # noqa: E402
-from uttg_collect.pipeline.rig import Rig, RigConfig  # noqa: E402
-from uttg_collect.settings import GeneratorSettings  # noqa: E402
-from uttg_collect.sources.scripted.operator import ScriptedSource  # noqa: E402
+import uttg_collect.envs  # noqa: F401  (headless GL before mujoco)
+from uttg_collect.pipeline.episode import EpisodeSpec
+from uttg_collect.pipeline.episode_loop import run_episode
+from uttg_collect.pipeline.rig import Rig, RigConfig
+from uttg_collect.settings import GeneratorSettings
+from uttg_collect.sources.scripted.operator import ScriptedSource
 
 
 def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:

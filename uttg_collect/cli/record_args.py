@@ -361,7 +361,7 @@ def check_npz(flag: str, path: str | Path) -> None:
         with np.load(file, allow_pickle=False) as data:
             if not isinstance(data, np.lib.npyio.NpzFile):
                 raise ConfigError(f"{flag} {path}: a single .npy array, expected an .npz archive of named arrays")
-            data.files  # noqa: B018 - reads the archive's directory
+            data.files  # reads the archive's directory
     except ConfigError:
         raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:

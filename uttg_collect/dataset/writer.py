@@ -217,7 +217,7 @@ class DatasetRecorder:
             self.frames_total += self._frames_in_episode
             write_commit(self.root, index + 1, self.frames_total)
             self._ds = self._reopen()
-        except Exception as err:  # noqa: BLE001 - any failure here is a write failure for the user
+        except Exception as err:  # any failure here is a write failure for the user
             self._abandon()
             raise _write_error(self.spec, f"saving episode {index}", err, index) from err
         self.next_index = index + 1
@@ -249,7 +249,7 @@ class DatasetRecorder:
             if writer is not None:
                 writer.cancel_pending_videos()
                 writer.close_writer()
-        except Exception:  # noqa: BLE001 - best effort on a failing disk
+        except Exception:  # best effort on a failing disk
             logger.debug("closing the writer after an error failed", exc_info=True)
         for obj in (writer, getattr(self._ds, "meta", None), self._ds):
             if obj is not None:

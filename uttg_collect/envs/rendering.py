@@ -123,7 +123,7 @@ class CameraRig:
         for renderer in renderers.values():
             try:
                 renderer.close()
-            except Exception:  # noqa: BLE001 - a failing free at shutdown must not hide the real error
+            except Exception:  # a failing free at shutdown must not hide the real error
                 logger.debug("renderer close failed", exc_info=True)
         _LIVE_RIGS.discard(self)
 

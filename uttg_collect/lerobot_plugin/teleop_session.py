@@ -221,11 +221,11 @@ def _prepare_leader(
 
     try:
         inner = make_teleoperator_from_config(config.teleop)
-    except Exception as err:  # noqa: BLE001 - LeRobot raises ValueError/ImportError/device errors
+    except Exception as err:  # LeRobot raises ValueError/ImportError/device errors
         raise SourceStartError(f"leader: cannot create teleoperator {config.teleop.type}: {err}") from err
     try:
         inner_keys = list(inner.action_features)
-    except Exception:  # noqa: BLE001 - some devices only know their features once connected
+    except Exception:  # some devices only know their features once connected
         logger.debug("inner teleoperator features unavailable before connect", exc_info=True)
         return config, inner
     check_inner_keys(config.teleop.type, inner_keys, names, keys)

@@ -96,7 +96,7 @@ class FramePipe:
                     self.frames = item.index + 1
                     if self.on_frame is not None:
                         self.on_frame(item.index, item.t)
-                except BaseException as err:  # noqa: BLE001 - surfaced to the loop through put()/close()
+                except BaseException as err:  # surfaced to the loop through put()/close()
                     self.error = err
                     logger.debug("frame thread failed", exc_info=True)
         finally:

@@ -45,7 +45,7 @@ class _Worker(threading.Thread):
     def run(self) -> None:
         try:
             self._target_fn()
-        except BaseException as err:  # noqa: BLE001 - reported by failure(), never lost
+        except BaseException as err:  # reported by failure(), never lost
             self.error = err
             logger.exception("%s thread failed", self.name)
 

@@ -99,7 +99,7 @@ class RecordedDataset:
         self.repo_id = f"local/{self.root.resolve().name}"
         try:
             self.meta = LeRobotDatasetMetadata(self.repo_id, root=self.root)
-        except Exception as err:  # noqa: BLE001 - parquet, hub-offline and schema errors: all "unreadable meta"
+        except Exception as err:  # parquet, hub-offline and schema errors: all "unreadable meta"
             raise NotADatasetError(
                 f"cannot read the LeRobot metadata of {self.root} (meta/episodes/*.parquet, meta/tasks.parquet): "
                 f"{type(err).__name__}: {err}. If the recording was interrupted, repair it with "

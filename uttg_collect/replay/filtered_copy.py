@@ -104,7 +104,7 @@ def verify_loads(root: Path, repo_id: str, episodes: int) -> int:
         loaded[len(loaded) - 1]
     except FilteredCopyError:
         raise
-    except Exception as err:  # noqa: BLE001 - whatever LeRobot raises, the copy is not usable
+    except Exception as err:  # whatever LeRobot raises, the copy is not usable
         raise FilteredCopyError(
             f"the filtered copy at {root} does not load with LeRobotDataset ({type(err).__name__}: {err})"
         ) from err

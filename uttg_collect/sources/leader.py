@@ -75,13 +75,13 @@ class LeaderSource(Source):
 
             try:
                 self.teleop = make_teleoperator_from_config(self.teleop_config)
-            except Exception as err:  # noqa: BLE001 - LeRobot raises ValueError/ImportError/device errors
+            except Exception as err:  # LeRobot raises ValueError/ImportError/device errors
                 raise SourceStartError(f"leader: cannot create teleoperator {self.device}: {err}") from err
         try:
             if not getattr(self.teleop, "is_connected", False):
                 self.teleop.connect(calibrate=self.calibrate)
             first = self.teleop.get_action()
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             raise SourceStartError(f"leader: cannot connect to {self.device}: {type(err).__name__}: {err}") from err
         checker = self.mapper.joints if isinstance(self.mapper, FkMapper) else self.mapper
         checker.check(first)

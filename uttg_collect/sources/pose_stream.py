@@ -286,7 +286,7 @@ class PoseStreamSource(Source):
                 return
             try:
                 self.handle(data, self._arrival(cmsgs))
-            except Exception:  # noqa: BLE001 - a sender must never be able to kill the receiver
+            except Exception:  # a sender must never be able to kill the receiver
                 self.count("errors")
                 logger.warning("pose_stream: datagram handling failed (counted in 'errors')", exc_info=True)
 

@@ -59,7 +59,7 @@ def load_lerobot(repo_id: str, root: str | Path | None) -> list[RecordedEpisode]
         actions = np.asarray(table["action"], dtype=float)
         episode_index = np.asarray(table["episode_index"], dtype=int)
         frame_index = np.asarray(table["frame_index"], dtype=int)
-    except Exception as err:  # noqa: BLE001 - hub, parquet and schema errors all mean "cannot replay this"
+    except Exception as err:  # hub, parquet and schema errors all mean "cannot replay this"
         where = root or f"the Hub cache (HF_LEROBOT_HOME)/{repo_id}"
         raise SourceStartError(
             f"replay: cannot read the action column of dataset {repo_id!r} at {where}: {type(err).__name__}: {err}"
