@@ -18,6 +18,21 @@ def load_dataset(root: Path):
     return LeRobotDataset("local/cli_test", root=root, video_backend="pyav")
 
 
+def session_args(root: Path) -> list[str]:
+    """A long session of 1 s episodes at 10 fps into ``root`` (ended by a signal)."""
+    return [
+        "--dataset.root",
+        str(root),
+        "--dataset.num_episodes",
+        "50",
+        "--dataset.episode_time_s",
+        "1",
+        "--dataset.fps",
+        "10",
+        *SMALL,
+    ]
+
+
 def record_until_signalled(root: Path, after_s: float, send: Callable[[], None], episodes: int = 1) -> int:
     """Record 1 s episodes at 10 fps in this process until ``send`` (signals to it) runs: ``after_s`` after
     ``episodes`` episodes were saved (a loaded machine records slower; the signal must come mid-session)."""
@@ -36,18 +51,6 @@ def record_until_signalled(root: Path, after_s: float, send: Callable[[], None],
     thread = threading.Thread(target=signal_later, daemon=True)
     thread.start()
     try:
-        return main(
-            [
-                "--dataset.root",
-                str(root),
-                "--dataset.num_episodes",
-                "50",
-                "--dataset.episode_time_s",
-                "1",
-                "--dataset.fps",
-                "10",
-                *SMALL,
-            ]
-        )
+        return main(session_args(root))
     finally:
         done.set()

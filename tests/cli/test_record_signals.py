@@ -11,7 +11,7 @@ import threading
 import time
 from pathlib import Path
 
-from tests.cli.recording import SMALL, record_until_signalled
+from tests.cli.recording import SMALL, record_until_signalled, session_args
 from tests.cli.recording import load_dataset as _load
 from uttg_collect.cli.record import main
 
@@ -22,18 +22,7 @@ def test_two_sigints_10ms_apart_end_with_the_summary(tmp_path) -> None:
     root = tmp_path / "sigint"
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl"}
     proc = subprocess.Popen(
-        [
-            str(BIN / "uttg-record"),
-            "--dataset.root",
-            str(root),
-            "--dataset.num_episodes",
-            "50",
-            "--dataset.episode_time_s",
-            "1",
-            "--dataset.fps",
-            "10",
-            *SMALL,
-        ],
+        [str(BIN / "uttg-record"), *session_args(root)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
