@@ -7,9 +7,12 @@ exists; it does not import MuJoCo. Build an env by name with :func:`make_env`.
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uttg_collect.envs.gl_setup import GL_BACKEND
+
+if TYPE_CHECKING:
+    from uttg_collect.envs.sim_env import MujocoTaskEnv
 
 #: env name -> (module, class, fixed keyword arguments)
 ENVS: dict[str, tuple[str, str, dict[str, Any]]] = {
@@ -19,12 +22,13 @@ ENVS: dict[str, tuple[str, str, dict[str, Any]]] = {
 }
 
 
-def make_env(name: str, **kwargs: Any) -> Any:
+def make_env(name: str, **kwargs: Any) -> MujocoTaskEnv:
     """Create the env registered as ``name`` (see :data:`ENVS`); keyword arguments go to its constructor."""
     if name not in ENVS:
         raise ValueError(f"unknown env {name!r}; choose one of {sorted(ENVS)}")
     module, cls, fixed = ENVS[name]
-    return getattr(importlib.import_module(module), cls)(**fixed, **kwargs)
+    env: MujocoTaskEnv = getattr(importlib.import_module(module), cls)(**fixed, **kwargs)
+    return env
 
 
 __all__ = ["ENVS", "GL_BACKEND", "make_env"]

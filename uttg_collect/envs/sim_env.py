@@ -18,7 +18,7 @@ from __future__ import annotations
 import logging
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -149,6 +149,10 @@ class MujocoTaskEnv(ABC):
         self._clipped_commands = 0
         self._clipped_values = 0
         self._warning_baseline = [0] * len(UNSTABLE_WARNINGS)
+
+    #: ``reset(seed=None, <object>_pose=None, ..., render=True) -> Observation``: a new episode, the objects
+    #: at the given poses or drawn from ``seed``; each task names its objects (see the subclasses)
+    reset: Callable[..., Observation]
 
     def _reset(
         self, seed: int | None, poses: Mapping[str, np.ndarray | Sequence[float] | None], render: bool

@@ -54,7 +54,9 @@ class _ProcessPipe:
             raise self.recorder.error
 
 
-def _frame_pipe(rig: Rig, sink: FrameSink | None, on_frame: Any, wall: bool) -> FramePipe | _ProcessPipe:
+def _frame_pipe(
+    rig: Rig, sink: FrameSink | RecorderProcess | None, on_frame: Any, wall: bool
+) -> FramePipe | _ProcessPipe:
     if isinstance(sink, RecorderProcess):
         return _ProcessPipe(sink, on_frame)
     # the wall clock never waits for the frame thread: its queue is unbounded
@@ -75,7 +77,7 @@ def new_log(rig: Rig) -> EpisodeLog:
 def run_episode(
     rig: Rig,
     spec: EpisodeSpec,
-    sink: FrameSink | None = None,
+    sink: FrameSink | RecorderProcess | None = None,
     events: EpisodeEvents | None = None,
     progress: ProgressFn | None = None,
     clock: SimClock | WallClock | None = None,

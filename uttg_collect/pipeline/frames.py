@@ -34,6 +34,21 @@ class FrameSink(Protocol):
     def add_frame(self, frame: Frame) -> None: ...
 
 
+class EpisodeRecorder(Protocol):
+    """A dataset the recording session saves episodes into: in this process (``DatasetRecorder``, a
+    :class:`FrameSink`) or in a recorder process (``RecorderProcess``, which renders and writes frames there
+    from the loop's snapshots)."""
+
+    #: dataset index the next saved episode gets
+    next_index: int
+
+    def save_episode(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> int: ...
+
+    def discard_episode(self) -> None: ...
+
+    def record_session(self, session: dict[str, Any]) -> None: ...
+
+
 class FrameSchedule:
     """Frame times ``n / fps``; ``due(t_end)`` yields the frames strictly before ``t_end``."""
 

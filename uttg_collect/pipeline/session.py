@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from uttg_collect.pipeline.clocks import SimClock, WallClock
-from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec
+from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn
 from uttg_collect.pipeline.episode_end import EpisodeEvents
 from uttg_collect.pipeline.episode_meta import episode_meta, servo_counters
-from uttg_collect.pipeline.frames import Frame, FrameSink
+from uttg_collect.pipeline.frames import EpisodeRecorder, Frame, FrameSink
 from uttg_collect.pipeline.rig import Rig
 
 logger = logging.getLogger(__name__)
@@ -86,7 +86,7 @@ class RecordingSession:
         self,
         rig: Rig,
         settings: SessionSettings,
-        recorder: Any | None = None,
+        recorder: EpisodeRecorder | None = None,
         events: EpisodeEvents | None = None,
         display: FrameSink | None = None,
         on_episode: Callable[[EpisodeResult, int | None], None] | None = None,
@@ -110,14 +110,15 @@ class RecordingSession:
             rig.open_source(self.clock.now)
         rig.driver(self.clock)  # the planner process's start-up (~1 s) happens here, not in an episode
 
-    def _run_one(self, spec: EpisodeSpec, sink: FrameSink | None, progress) -> EpisodeResult:
+    def _run_one(self, spec: EpisodeSpec, sink: Any, progress: ProgressFn) -> EpisodeResult:
         from uttg_collect.pipeline.episode_loop import run_episode
 
         return run_episode(self.rig, spec, sink, self.events, progress, self.clock)
 
     def run(self) -> SessionSummary:
         summary = self.summary = SessionSummary()
-        sinks = [s for s in (self.recorder, self.display) if s is not None]
+        # the dataset (a FrameSink, or a RecorderProcess that renders, writes and displays in its process)
+        sinks: list[Any] = [s for s in (self.recorder, self.display) if s is not None]
         sink = _Tee(sinks) if len(sinks) > 1 else (sinks[0] if sinks else None)
         retries = empty_in_a_row = 0
         fps = self.rig.config.fps
