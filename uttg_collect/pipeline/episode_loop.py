@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from uttg_collect.pipeline.clocks import SimClock, WallClock
+from uttg_collect.pipeline.clocks import SimClock, WallClock, responsive_threads
 from uttg_collect.pipeline.episode import EpisodeResult, EpisodeSpec, ProgressFn
 from uttg_collect.pipeline.episode_end import EpisodeController, EpisodeEvents, EpisodeOutcome
 from uttg_collect.pipeline.episode_log import EpisodeLog
@@ -122,24 +122,26 @@ def run_episode(
         return outcome is not None
 
     started = time.perf_counter()
-    pipe = _frame_pipe(rig, sink, on_frame, wall)
-    if isinstance(driver, WallClockDriver):
-        driver.clock.start()  # before the source drops what arrived meanwhile: later arrivals carry this epoch
     context = EpisodeContext(spec.index, spec.seed, view, scene)
     pipe_error: BaseException | None = None
-    try:
-        driver.start_episode(0.0, obs.qpos, log, context)
-        if isinstance(driver, WallClockDriver):
-            driver.planner.wait_first_ticks()  # the episode starts planned, not resting at its first ticks
-            _run_wall(driver, on_tick, events or controller.events)
-        else:
-            driver.run(on_tick)
-    except BaseException:
-        with contextlib.suppress(BaseException):
-            pipe.close()
-        raise
-    finally:
-        pipeline.stop()
+    # on the wall clock: the garbage collection and the thread switch interval are set up before its epoch
+    with responsive_threads() if wall else contextlib.nullcontext():
+        pipe = _frame_pipe(rig, sink, on_frame, wall)
+        try:
+            if isinstance(driver, WallClockDriver):
+                driver.clock.start()  # before the source drops what arrived meanwhile: later arrivals carry it
+                driver.start_episode(0.0, obs.qpos, log, context)
+                driver.planner.wait_first_ticks()  # the episode starts planned, not resting at its first ticks
+                _run_wall(driver, on_tick, events or controller.events)
+            else:
+                driver.start_episode(0.0, obs.qpos, log, context)
+                driver.run(on_tick)
+        except BaseException:
+            with contextlib.suppress(BaseException):
+                pipe.close()
+            raise
+        finally:
+            pipeline.stop()
     try:
         pipe.close()
     except BaseException as err:  # noqa: BLE001 - raised below, after the planner is told
@@ -174,18 +176,15 @@ def run_episode(
 
 def _run_wall(driver: WallClockDriver, on_tick: OnTick, events: EpisodeEvents) -> None:
     """Start the threads and wait for the servo; the calling thread only waits, so signals stay responsive."""
-    from uttg_collect.pipeline.clocks import responsive_threads
-
-    with responsive_threads():
-        driver.start(on_tick)
-        try:
-            while driver.running:
-                driver.join(timeout=0.1)
-        finally:
-            if driver.running:  # interrupted while waiting: let the servo see the flag and end the episode
-                events.request("interrupt")
-                driver.join()
-            driver.stop()
+    driver.start(on_tick)
+    try:
+        while driver.running:
+            driver.join(timeout=0.1)
+    finally:
+        if driver.running:  # interrupted while waiting: let the servo see the flag and end the episode
+            events.request("interrupt")
+            driver.join()
+        driver.stop()
 
 
 def _pipe_failure(pipe: FramePipe | _ProcessPipe) -> str | None:
