@@ -151,8 +151,10 @@ class Planner:
         try:
             state = self.follower.state(t)
         except SAMPLE_ERRORS as err:
-            self.restart_at_rest(err, t, self._last_q)
-            return self.state(t)
+            rest_t = self.restart_at_rest(err, t, self._last_q)
+            if self._finishing is not None and t < rest_t:
+                return evaluate_state(self._finishing[0], t, self.spec.limits.num_joints)
+            state = self.follower.state(t)  # a fresh follower at rest: a second failure is a bug, not a sample
         self._last_q = state[0]
         return state
 
