@@ -32,11 +32,11 @@ from uttg_collect.settings import GeneratorSettings
 from uttg_collect.sources.scripted.operator import ScriptedSource
 
 
-def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
+def success(robot: str, seeds: int, method: str, rate_out: float) -> dict:
     from tqdm import tqdm
 
     rig = Rig(
-        RigConfig(robot=robot, generator=GeneratorSettings(method=method, rate_out=output_rate), cameras=()),
+        RigConfig(robot=robot, generator=GeneratorSettings(method=method, rate_out=rate_out), cameras=()),
         ScriptedSource(25.0),
     )
     rig.open_source(lambda: 0.0)
@@ -70,7 +70,7 @@ def success(robot: str, seeds: int, method: str, output_rate: float) -> dict:
     }
 
 
-def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, output_rate: float) -> dict:
+def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, rate_out: float) -> dict:
     from uttg_collect.dataset.writer import DatasetRecorder, DatasetSpec
     from uttg_collect.pipeline.session import RecordingSession, SessionSettings
 
@@ -78,7 +78,7 @@ def throughput(episodes: int, method: str, vcodec: str, vpreset: str | None, out
     rig = Rig(
         RigConfig(
             robot="aloha",
-            generator=GeneratorSettings(method=method, rate_out=output_rate),
+            generator=GeneratorSettings(method=method, rate_out=rate_out),
             fps=50,
             cameras=("top",),
             width=640,
@@ -139,7 +139,7 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--robots", default="aloha,franka")
     parser.add_argument("--method", default="uttg-smooth")
-    parser.add_argument("--output-rate", type=float, default=200.0)
+    parser.add_argument("--rate-out", type=float, default=200.0)
     parser.add_argument("--throughput-episodes", type=int, default=2)
     parser.add_argument("--vcodec", default="h264")
     parser.add_argument("--vpreset", default="veryfast", help="'none' for the codec's default")
@@ -153,7 +153,7 @@ def main() -> int:
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
     }
     if not args.skip_success:
-        report["success"] = [success(r, args.seeds, args.method, args.output_rate) for r in args.robots.split(",")]
+        report["success"] = [success(r, args.seeds, args.method, args.rate_out) for r in args.robots.split(",")]
         for s in report["success"]:
             print(
                 f"{s['robot']:7s} {s['env']:22s} {s['method']}: {s['successes']}/{s['seeds']} "
@@ -161,9 +161,7 @@ def main() -> int:
             )
     if not args.skip_throughput:
         preset = None if args.vpreset.lower() == "none" else args.vpreset
-        t = report["throughput"] = throughput(
-            args.throughput_episodes, args.method, args.vcodec, preset, args.output_rate
-        )
+        t = report["throughput"] = throughput(args.throughput_episodes, args.method, args.vcodec, preset, args.rate_out)
         print(
             f"throughput: {t['sim_s']:.1f} sim s in {t['wall_s']:.1f} wall s = {t['realtime_factor']:.2f}x real time "
             f"(one 640x480 camera at 50 fps, {t['vcodec']}, {t['frames']} frames, {t['dataset_mb']:.1f} MB); "

@@ -22,9 +22,9 @@ def _finite(x: float) -> float | None:
     return float(x) if x is not None and np.isfinite(x) else None
 
 
-def command_metrics(log: EpisodeLog, limits: JointLimits, output_rate: float, arm: Sequence[int]) -> dict:
+def command_metrics(log: EpisodeLog, limits: JointLimits, rate_out: float, arm: Sequence[int]) -> dict:
     t, q = log.commands()
-    dt = 1.0 / output_rate
+    dt = 1.0 / rate_out
     arm = list(arm)
     out: dict = {"ticks": int(len(t))}
     if len(t) < 4:

@@ -1,6 +1,6 @@
 """Play a fixed command sequence into a sim, sampled like the recorder samples it.
 
-The loop is the recorder's (:mod:`uttg_collect.pipeline.sim_loop`) minus the follower: at output tick
+The loop is the recorder's tick (:mod:`uttg_collect.pipeline.episode_loop`) minus the command pipeline: at output tick
 ``t_k = k / f_out`` the command ``q_k`` is set, every dataset frame in ``[t_k, t_k+1)`` is taken at its own
 instant (measured joints, the command in force, a render snapshot), then the physics runs to ``t_k+1``. So
 playing back the recorded output-rate command stream reproduces the recorded frames up to float32 rounding.
