@@ -140,25 +140,9 @@ def test_transport_delay_is_scored_against_the_true_motion(tmp_path, capsys):
 
 def test_joint_condition_with_flags_writes_what_it_ran(tmp_path, capsys):
     path = joint_file(tmp_path, load_robot("aloha"), episodes=1)
-    out = run_json(
-        capsys,
-        "--input",
-        str(path),
-        "--methods",
-        "linear",
-        "--condition",
-        "leader-usb",
-        "--stamps",
-        "arrival",
-        "--loss",
-        "0.1:2",
-        "--jitter",
-        "lognormal:median=5:p99=40",
-        "--noise-mrad",
-        "1",
-        "--seed",
-        "4",
-    )
+    flags = ["--input", str(path), "--methods", "linear", "--condition", "leader-usb", "--stamps", "arrival"]
+    flags += ["--loss", "0.1:2", "--jitter", "lognormal:median=5:p99=40", "--noise-mrad", "1", "--seed", "4"]
+    out = run_json(capsys, *flags)
     cond = out["condition"]
     assert (cond["stamps"], cond["loss"], cond["loss_burst"], cond["noise_mrad"], cond["seed"]) == (
         "arrival",
@@ -171,25 +155,7 @@ def test_joint_condition_with_flags_writes_what_it_ran(tmp_path, capsys):
     linear = out["results"]["linear"]
     assert 0.5 < linear["inputs_delivered"] < 1.0
     assert linear["latency_ms"] > 45  # the random delay shows as lag behind the true motion
-    again = run_json(
-        capsys,
-        "--input",
-        str(path),
-        "--methods",
-        "linear",
-        "--condition",
-        "leader-usb",
-        "--stamps",
-        "arrival",
-        "--loss",
-        "0.1:2",
-        "--jitter",
-        "lognormal:median=5:p99=40",
-        "--noise-mrad",
-        "1",
-        "--seed",
-        "4",
-    )
+    again = run_json(capsys, *flags)
     assert again["results"]["linear"]["mav"] == linear["mav"]  # deterministic under a seed
 
 
