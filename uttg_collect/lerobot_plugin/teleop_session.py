@@ -21,7 +21,6 @@ from uttg_collect.lerobot_plugin.registry import SimLink, SimRobotRegistry
 from uttg_collect.lerobot_plugin.scene_views import LinkedSceneView, RestingSceneView
 from uttg_collect.lerobot_plugin.teleop_clock import SimTeleopClock, WallTeleopClock
 from uttg_collect.lerobot_plugin.units import leader_entries, unit_scales
-from uttg_collect.pipeline.command_pipeline import CommandPipeline
 from uttg_collect.pipeline.sim_driver import SimClockDriver
 from uttg_collect.pipeline.wall_driver import WallClockDriver
 from uttg_collect.sources.base import Source, SourceContext
@@ -29,8 +28,6 @@ from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
 
 logger = logging.getLogger(__name__)
 
-#: wall clock: how far ahead of each tick the planner process computes its command [s]
-COMMAND_LOOKAHEAD_S = 0.02
 #: wall clock: a servo this many ticks late skips ahead (the robot only takes the newest command)
 MAX_LAG_TICKS = 5
 
@@ -180,32 +177,34 @@ def _driver(
     clock: str, method: str, rate_out: float, robot: Any, model: str, source: Source, limits: Any, config: UttgConfig
 ) -> SimClockDriver | WallClockDriver:
     """The command pipeline of this teleoperator on its clock (the planner in a child process on the wall)."""
-    from uttg_collect.pipeline.command_output import CommandOutput
+    from uttg_collect.pipeline.clocks import SimClock, WallClock
+    from uttg_collect.pipeline.drivers import make_driver
     from uttg_collect.pipeline.input_stage import InputStage
     from uttg_collect.pipeline.planner import Planner, PlannerSpec
+    from uttg_collect.pipeline.planner_process import PlannerProcess
 
-    groups = None if robot.actuator_groups is None else tuple(tuple(int(j) for j in g) for g in robot.actuator_groups)
     spec = PlannerSpec(
         method,
         limits,
-        groups,
+        robot.actuator_groups,
         source.nominal_rate,
         rate_out,
         ik_robot=model if source.kind == "poses" else None,
         ik_posture_weight=config.ik.posture_weight,
     )
     stage = InputStage(robot.action_dim, source.foreign_clock)
-    output = CommandOutput(limits, robot.action_limits(), 1.0 / rate_out)
-    if clock == "sim":
-        pipeline = CommandPipeline(source, stage, Planner(spec), output, config.generator.watchdog_s)
-        return SimClockDriver(pipeline, rate_out)
-    from uttg_collect.pipeline.planner_process import PlannerProcess
-
-    lookahead = max(1, round(COMMAND_LOOKAHEAD_S * rate_out))
-    pipeline = CommandPipeline(
-        source, stage, PlannerProcess(spec, lookahead), output, config.generator.watchdog_s, drop_stale=True
+    wall = clock == "wall"
+    return make_driver(
+        WallClock() if wall else SimClock(),
+        source,
+        stage,
+        PlannerProcess(spec) if wall else Planner(spec),
+        limits,
+        robot.action_limits(),
+        rate_out,
+        config.generator.watchdog_s,
+        max_lag_ticks=MAX_LAG_TICKS,
     )
-    return WallClockDriver(pipeline, rate_out, max_lag_ticks=MAX_LAG_TICKS)
 
 
 def _prepare_leader(

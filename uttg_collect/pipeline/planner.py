@@ -17,6 +17,7 @@ Results of pushes are ``PushResult`` tuples, read back with ``results()``; the p
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,12 +44,17 @@ class PlannerSpec:
 
     method: str
     limits: JointLimits
-    groups: tuple[tuple[int, ...], ...] | None
+    #: actuator groups planned on their own (``RobotConfig.actuator_groups``, any sequences; kept as tuples)
+    groups: Sequence[Sequence[int]] | None
     rate_in: float
     rate_out: float
     #: robot name or parameter file whose IK solves pose samples (None: joint input only)
     ik_robot: str | None = None
     ik_posture_weight: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.groups is not None:  # hashable and picklable, whatever the robot file gave
+            object.__setattr__(self, "groups", tuple(tuple(int(j) for j in g) for g in self.groups))
 
     def new_follower(self) -> Follower:
         from uttg_collect.methods import make_follower

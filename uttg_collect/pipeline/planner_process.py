@@ -35,6 +35,8 @@ from uttg_collect.pipeline.planner import SAMPLE_ERRORS, Planner, PlannerSpec
 logger = logging.getLogger(__name__)
 
 SLOTS = 1024
+#: how far ahead of the wall clock the planner computes each tick's command: absorbs slow plans [s]
+LOOKAHEAD_S = 0.02
 #: scheduling niceness of the planner process: the same as the servo's. At 5 it starved whenever other
 #: processes kept both cores busy (load ~3.5 on 2 cores, 2026-12-17: the command lagged the operator by 200 ms
 #: and came to rest between plans); the servo thread still wins its wake-ups, it sleeps almost all the time
@@ -159,8 +161,9 @@ class PlannerProcess:
     """Parent side, the interface of :class:`~uttg_collect.pipeline.planner.Planner`: ``start``, ``push``,
     ``tick(k)`` (never blocks: None when the child has not computed tick ``k``), ``results``, ``end``, ``close``."""
 
-    def __init__(self, spec: PlannerSpec, lookahead: int) -> None:
-        """``lookahead``: how many ticks ahead of the wall clock commands are computed."""
+    def __init__(self, spec: PlannerSpec, lookahead_s: float = LOOKAHEAD_S) -> None:
+        """``lookahead_s``: how far ahead of the wall clock commands are computed (at least one tick)."""
+        lookahead = max(1, round(lookahead_s * spec.rate_out))
         ctx = mp.get_context("spawn")  # never fork a process that holds GL contexts and threads
         self.width = width = spec.limits.num_joints
         self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * (3 * width + 1) * 8)

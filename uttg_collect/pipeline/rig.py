@@ -14,10 +14,9 @@ import numpy as np
 
 from uttg_collect.errors import UttgError
 from uttg_collect.pipeline.clocks import SimClock, WallClock
-from uttg_collect.pipeline.command_output import CommandOutput
-from uttg_collect.pipeline.command_pipeline import CommandPipeline
+from uttg_collect.pipeline.drivers import make_driver
 from uttg_collect.pipeline.planner import Planner, PlannerSpec
-from uttg_collect.pipeline.planner_process import PlannerProcess
+from uttg_collect.pipeline.planner_process import LOOKAHEAD_S, PlannerProcess
 from uttg_collect.pipeline.sim_driver import SimClockDriver
 from uttg_collect.pipeline.wall_driver import WallClockDriver
 from uttg_collect.provenance import software
@@ -46,7 +45,7 @@ class RigConfig:
     geom_groups: tuple[int, ...] | None = None
     tail_s: float = 0.5
     #: wall clock: how far ahead of each tick its command is computed (absorbs slow plans) [s]
-    command_lookahead_s: float = 0.02
+    command_lookahead_s: float = LOOKAHEAD_S
     #: pose inputs: PlaCo IK (posture weight)
     ik: IKSettings = field(default_factory=IKSettings)
     #: normalized gripper range the planner may overshoot by (the sim clips into 0..1, see planning_limits)
@@ -111,11 +110,10 @@ class Rig:
         self.source = source
         self.render_config = RenderConfig(width=config.width, height=config.height, geom_groups=config.geom_groups)
         self.groups = self.robot.actuator_groups  # each arm and gripper planned on its own
-        groups = None if self.groups is None else tuple(tuple(int(j) for j in g) for g in self.groups)
         self.planner_spec = PlannerSpec(
             config.generator.method_spec(),
             self.planning_limits,
-            groups,
+            self.groups,
             source.nominal_rate,
             config.generator.rate_out,
             ik_robot=config.robot if source.kind == "poses" else None,
@@ -155,8 +153,7 @@ class Rig:
     def planner_process(self) -> PlannerProcess:
         """The session's planner process for the wall clock (started on first use, see ``planner_process``)."""
         if self._planner is None or not self._planner.alive:
-            lookahead = max(1, int(round(self.config.command_lookahead_s * self.config.generator.rate_out)))
-            self._planner = PlannerProcess(self.planner_spec, lookahead)
+            self._planner = PlannerProcess(self.planner_spec, self.config.command_lookahead_s)
             self._drivers.pop("wall", None)
         return self._planner
 
@@ -168,19 +165,17 @@ class Rig:
             planner = self._local_planner
         driver = self._drivers.get(clock.kind)
         if driver is None or driver.clock is not clock:
-            output = CommandOutput(self.planning_limits, self.limits, 1.0 / self.config.generator.rate_out)
-            pipeline = CommandPipeline(
+            gen = self.config.generator
+            driver = make_driver(
+                clock,
                 self.source,
                 self.input_stage,
                 planner,
-                output,
-                self.config.generator.watchdog_s,
-                drop_stale=clock.kind == "wall",
+                self.planning_limits,
+                self.limits,
+                gen.rate_out,
+                gen.watchdog_s,
             )
-            if isinstance(clock, WallClock):
-                driver = WallClockDriver(pipeline, self.config.generator.rate_out, clock)
-            else:
-                driver = SimClockDriver(pipeline, self.config.generator.rate_out, clock)
             self._drivers[clock.kind] = driver
         return driver
 
