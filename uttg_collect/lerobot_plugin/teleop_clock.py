@@ -36,8 +36,8 @@ from uttg_collect.sources.base import EpisodeContext, SceneView
 class _Episodes:
     """Follows a linked sim robot's scene resets; counts inputs over the whole session."""
 
-    def __init__(self, pipeline: CommandPipeline, view: SceneView, link: SimLink | None) -> None:
-        self.pipeline, self.view, self.link = pipeline, view, link
+    def __init__(self, pipeline: CommandPipeline, view: SceneView) -> None:
+        self.pipeline, self.view = pipeline, view
         self.counts = InputCounts()
         self.episodes = 0
         self._resets: int | None = None
@@ -68,8 +68,8 @@ class SimTeleopClock(_Episodes):
     kind = "sim"
 
     def __init__(self, driver: SimClockDriver, link: SimLink, view: SceneView) -> None:
-        super().__init__(driver.pipeline, view, link)
-        self.driver, self.sim_link = driver, link
+        super().__init__(driver.pipeline, view)
+        self.driver, self.link = driver, link
 
     def now(self) -> float:
         """Pipeline time (simulated seconds of the current episode): the sources' clock."""
@@ -80,7 +80,7 @@ class SimTeleopClock(_Episodes):
 
     def command(self) -> np.ndarray:
         try:
-            snap = self.sim_link.snapshot()
+            snap = self.link.snapshot()
         except DeviceNotConnectedError as err:
             raise DeviceNotConnectedError(
                 f"the uttg teleoperator runs on the sim robot's clock, and that robot is not connected ({err})"
@@ -105,8 +105,9 @@ class WallTeleopClock(_Episodes):
         home: np.ndarray,
         first_input_timeout_s: float,
     ) -> None:
-        super().__init__(driver.pipeline, view, link)
-        self.driver, self.clock, self.home = driver, driver.clock, np.asarray(home, dtype=float)
+        super().__init__(driver.pipeline, view)
+        self.driver, self.link, self.clock = driver, link, driver.clock
+        self.home = np.asarray(home, dtype=float)
         self.first_input_timeout_s = first_input_timeout_s
         self._latest: np.ndarray | None = None
         self._ready = threading.Event()

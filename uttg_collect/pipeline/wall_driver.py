@@ -73,7 +73,8 @@ class WallClockDriver:
         self.max_lag_ticks = max_lag_ticks
         self._lock = threading.Lock()  # the source and input stage: input thread vs episode starts
         self._stop = threading.Event()
-        self._threads: list[_Worker] = []
+        self._input: _Worker | None = None
+        self._servo_thread: _Worker | None = None
         self._k0 = self._episodes = 0
 
     def now(self) -> float:
@@ -90,8 +91,9 @@ class WallClockDriver:
 
     def start(self, on_tick: OnTick) -> None:
         self._stop.clear()
-        self._threads = [_Worker("uttg-input", self._input_loop), _Worker("uttg-servo", lambda: self._servo(on_tick))]
-        for thread in self._threads:
+        self._input = _Worker("uttg-input", self._input_loop)
+        self._servo_thread = _Worker("uttg-servo", lambda: self._servo(on_tick))
+        for thread in self._workers:
             thread.start()
 
     # ------------------------------------------------------------------ threads
@@ -127,22 +129,26 @@ class WallClockDriver:
 
     # ------------------------------------------------------------------ end
     @property
+    def _workers(self) -> list[_Worker]:
+        return [t for t in (self._input, self._servo_thread) if t is not None]
+
+    @property
     def running(self) -> bool:
-        return any(thread.is_alive() for thread in self._threads[1:])
+        return self._servo_thread is not None and self._servo_thread.is_alive()
 
     def join(self, timeout: float | None = None) -> None:
         """Wait for the servo thread (it ends when ``on_tick`` says stop)."""
-        if self._threads:
-            self._threads[1].join(timeout)
+        if self._servo_thread is not None:
+            self._servo_thread.join(timeout)
 
     def stop(self) -> None:
         self._stop.set()
-        for thread in self._threads:
+        for thread in self._workers:
             thread.join(timeout=2.0)
 
     def failure(self) -> str | None:
         """Why the input thread or the planner process ended (None while healthy)."""
-        for thread in self._threads:
+        for thread in self._workers:
             if thread.error is not None:
                 return f"{thread.name} thread failed: {type(thread.error).__name__}: {thread.error}"
         if self.planner.error is not None:
@@ -153,4 +159,4 @@ class WallClockDriver:
 
     @property
     def servo_error(self) -> BaseException | None:
-        return self._threads[1].error if len(self._threads) > 1 else None
+        return self._servo_thread.error if self._servo_thread is not None else None
