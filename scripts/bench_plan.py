@@ -1,10 +1,11 @@
 """Planning time of one UTTG re-plan: 14 joints x 50 buffered knots, time scaling included (spec H16).
 
-Side by side in one run: the library's ``build_plan``, the straightforward reference planner it replaced
-(``tests/trajectory/plan_reference.py``, same plans to ~1e-10), and one Ruckig calculation for the same
-joints (the peer baseline). The three are interleaved plan by plan so that a load change on a shared
-machine hits all of them alike. Reports CPU time of the calling thread (robust to other processes) and
-wall time, the largest difference between the two planners' outputs, and the load average.
+Side by side in one run: the library's compiled ``build_plan``, the numpy planner it replaced
+(``tests/trajectory/numpy_planner``), the first straightforward planner (``tests/trajectory/plan_reference.py``)
+and one Ruckig calculation for the same joints (the peer baseline). They are interleaved plan by plan so that
+a load change on a shared machine hits all of them alike. Reports CPU time of the calling thread (robust to
+other processes) and wall time, the largest difference between the compiled and the numpy planner's
+outputs, and the load average. The kernels are compiled (or loaded from numba's cache) before timing.
 
     uv run python scripts/bench_plan.py --input ../shared/data/aloha_transfer_cube_human_dev.npz
 """
@@ -24,6 +25,7 @@ import ruckig
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the reference planner lives with the tests
 
+from tests.trajectory.numpy_planner.plan_builder import build_plan as numpy_build_plan  # noqa: E402
 from tests.trajectory.plan_reference import reference_build_plan  # noqa: E402
 from uttg_collect.evaluation.recording import load_joint_stream  # noqa: E402
 from uttg_collect.kinematics.robot_config import load_robot  # noqa: E402
@@ -92,10 +94,12 @@ def main() -> None:
         otg.calculate(inp, traj)
 
     methods: dict[str, Callable[[PlanRequest], object]] = {
-        "uttg build_plan": lambda r: build_plan(r, limits, args.mu, period),
-        "reference planner": lambda r: reference_build_plan(r, limits, args.mu, period),
+        "uttg build_plan (compiled)": lambda r: build_plan(r, limits, args.mu, period),
+        "numpy planner": lambda r: numpy_build_plan(r, limits, args.mu, period),
+        "first reference planner": lambda r: reference_build_plan(r, limits, args.mu, period),
         "ruckig calculate (one target)": ruckig_plan,
     }
+    build_plan(requests[0], limits, args.mu, period)  # compile, or load the kernels from numba's cache
     cpu = {name: np.empty(len(requests)) for name in methods}
     wall = {name: np.empty(len(requests)) for name in methods}
     diff_s = diff_m = diff_t = 0.0
@@ -110,15 +114,15 @@ def main() -> None:
                 best_cpu = min(best_cpu, time.thread_time() - c0)
                 best_wall = min(best_wall, time.perf_counter() - w0)
             cpu[name][i], wall[name][i] = 1000 * best_cpu, 1000 * best_wall
-            if name == "uttg build_plan":
+            if name == "uttg build_plan (compiled)":
                 plan = out
-            elif name == "reference planner":
-                traj_new = plan.trajectory
-                diff_s = max(diff_s, relative_difference(traj_new.values, out.values))
-                diff_m = max(diff_m, relative_difference(traj_new.accelerations, out.accelerations))
+            elif name == "numpy planner":
+                traj_new, traj_old = plan.trajectory, out.trajectory
+                diff_s = max(diff_s, relative_difference(traj_new.values, traj_old.values))
+                diff_m = max(diff_m, relative_difference(traj_new.accelerations, traj_old.accelerations))
                 diff_t = max(
                     diff_t,
-                    relative_difference(traj_new.times, out.times),
+                    relative_difference(traj_new.times, traj_old.times),
                     relative_difference(plan.knot_times, out.knot_times),
                 )
                 flags_differ += (plan.feasible != out.feasible) + (plan.in_range != out.in_range)
@@ -131,14 +135,14 @@ def main() -> None:
     )
     for name in methods:
         print(f"  {name:30s} {percentiles(cpu[name])}; wall p99 {np.percentile(wall[name], 99):.3f}")
-    new, ref = cpu["uttg build_plan"], cpu["reference planner"]
+    new, old = cpu["uttg build_plan (compiled)"], cpu["numpy planner"]
     print(
-        f"  speed-up reference/uttg: p50 {np.median(ref) / np.median(new):.2f}x, "
-        f"p99 {np.percentile(ref, 99) / np.percentile(new, 99):.2f}x; "
-        f"uttg/ruckig p99 {np.percentile(new, 99) / np.percentile(cpu['ruckig calculate (one target)'], 99):.1f}"
+        f"  speed-up numpy/compiled: p50 {np.median(old) / np.median(new):.2f}x, "
+        f"p99 {np.percentile(old, 99) / np.percentile(new, 99):.2f}x; "
+        f"compiled/ruckig p99 {np.percentile(new, 99) / np.percentile(cpu['ruckig calculate (one target)'], 99):.1f}"
     )
     print(
-        f"  uttg vs reference: max relative difference values {diff_s:.1e}, accelerations {diff_m:.1e}, "
+        f"  compiled vs numpy: max relative difference values {diff_s:.1e}, accelerations {diff_m:.1e}, "
         f"times {diff_t:.1e}; feasible/in_range flags differing: {flags_differ}"
     )
 

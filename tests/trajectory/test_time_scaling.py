@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from tests.trajectory.plan_reference import reference_build_plan
+from tests.trajectory.plan_requests import random_request
 from uttg_collect.trajectory.cubic_trajectory import CubicTrajectory
 from uttg_collect.trajectory.limits import JointLimits, LimitsError
-from uttg_collect.trajectory.plan_builder import PlanRequest, build_plan
+from uttg_collect.trajectory.plan_builder import build_plan
 from uttg_collect.trajectory.ptp import plan_ptp, rest_to_rest_duration
 from uttg_collect.trajectory.smoothing_spline import solve_smoothing_spline
 from uttg_collect.trajectory.time_scaling import solve_within_limits
@@ -106,22 +107,6 @@ def test_limits_validation_messages():
 # -- the optimized planner equals the straightforward reference (tests/trajectory/plan_reference.py) ----------
 
 
-def _random_request(rng, num_joints, knots, lim, period):
-    """A re-plan from a moving state: smooth targets, sometimes a jump, random start state and weights."""
-    q0 = rng.uniform(-0.5, 0.5, num_joints)
-    steps = rng.normal(scale=rng.choice([0.005, 0.05, 0.3]), size=(knots, num_joints))
-    if rng.random() < 0.3:
-        steps[rng.integers(knots)] += rng.normal(scale=1.0, size=num_joints)
-    targets = np.clip(q0 + np.cumsum(steps, axis=0), lim.lower, lim.upper)
-    qd = rng.uniform(-0.6, 0.6, num_joints) * lim.velocity
-    qdd = rng.uniform(-0.6, 0.6, num_joints) * lim.acceleration
-    times = np.cumsum(period * rng.uniform(0.5, 1.5, knots))
-    weights = np.ones(knots)
-    if rng.random() < 0.5:
-        weights[-1] = rng.choice([0.3, 3.0])  # a predicted point
-    return PlanRequest(0.0, q0, qd, qdd, times, targets, weights)
-
-
 def _assert_same_plan(plan, ref):
     traj = plan.trajectory
     assert traj.values.shape == ref.values.shape
@@ -145,7 +130,7 @@ def test_build_plan_equals_reference_planner(mu, use_jerk):
     for _ in range(40):
         knots = int(rng.choice([1, 2, 3, 5, 12, 50]))
         period = float(rng.choice([0.02, 0.04, 0.1]))
-        req = _random_request(rng, 4, knots, lim, period)
+        req = random_request(rng, 4, knots, lim, period)
         inserted = float(rng.choice([1.0, 0.2]))
         plan = build_plan(req, lim, mu, period, inserted, use_jerk)
         _assert_same_plan(plan, reference_build_plan(req, lim, mu, period, inserted, use_jerk))
@@ -157,7 +142,7 @@ def test_build_plan_equals_reference_planner_unlimited_and_partly_unlimited():
     partly = JointLimits(-inf, inf, [1.0, np.inf, 2.0], [np.inf, 5.0, 10.0], [np.inf, np.inf, 100.0])
     for lim in (JointLimits.unlimited(3), partly):
         for _ in range(10):
-            req = _random_request(rng, 3, 8, limits(), 0.04)
+            req = random_request(rng, 3, 8, limits(), 0.04)
             _assert_same_plan(build_plan(req, lim, 0.9, 0.04), reference_build_plan(req, lim, 0.9, 0.04))
 
 
@@ -168,7 +153,7 @@ def test_reused_work_arrays_do_not_leak_between_plans():
     fast = slow.scaled(3.0, 3.0, 3.0)
     for i in range(30):
         lim, use_jerk = (slow, fast)[i % 2], bool(i % 3)
-        req = _random_request(rng, 3, int(rng.choice([6, 6, 9])), slow, 0.04)
+        req = random_request(rng, 3, int(rng.choice([6, 6, 9])), slow, 0.04)
         _assert_same_plan(
             build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk), reference_build_plan(req, lim, 0.95, 0.04, 1.0, use_jerk)
         )

@@ -31,16 +31,42 @@ class CubicTrajectory:
     """Trajectory of one plan; ``state(t)`` is defined for every ``t`` (start state before, rest after)."""
 
     def __init__(self, start_time: float, solution: SplineSolution) -> None:
-        self.start_time = float(start_time)
-        self.times = solution.times
-        self.values = solution.values
-        self.accelerations = solution.accelerations
-        intervals = self.times[1:] - self.times[:-1]
-        self.intervals = intervals
-        s, m = self.values, self.accelerations
+        s, m = solution.values, solution.accelerations
+        intervals = solution.times[1:] - solution.times[:-1]
         dt = intervals[:, None]
-        self._b = (s[1:] - s[:-1]) / dt - dt * (2.0 * m[:-1] + m[1:]) / 6.0
-        self._j = (m[1:] - m[:-1]) / dt
+        b = (s[1:] - s[:-1]) / dt - dt * (2.0 * m[:-1] + m[1:]) / 6.0
+        self._set(start_time, solution.times, s, m, intervals, b, (m[1:] - m[:-1]) / dt)
+
+    @classmethod
+    def from_coefficients(
+        cls,
+        start_time: float,
+        times: FloatArray,
+        values: FloatArray,
+        accelerations: FloatArray,
+        intervals: FloatArray,
+        b: FloatArray,
+        jerk: FloatArray,
+    ) -> CubicTrajectory:
+        """A plan whose piece velocities ``b`` and jerks (``(N, J)``) are already known (the compiled
+        planner computes them with the plan)."""
+        trajectory = cls.__new__(cls)
+        trajectory._set(start_time, times, values, accelerations, intervals, b, jerk)
+        return trajectory
+
+    def _set(
+        self,
+        start_time: float,
+        times: FloatArray,
+        values: FloatArray,
+        accelerations: FloatArray,
+        intervals: FloatArray,
+        b: FloatArray,
+        jerk: FloatArray,
+    ) -> None:
+        self.start_time = float(start_time)
+        self.times, self.values, self.accelerations, self.intervals = times, values, accelerations, intervals
+        self._b, self._j = b, jerk
 
     @property
     def duration(self) -> float:

@@ -15,6 +15,10 @@ from uttg_collect.errors import UttgError
 from uttg_collect.trajectory.types import FloatArray, IntArray
 
 POSITION_TOLERANCE = 1e-9  # rad: round-off allowance of the position-limit checks
+# Rows of ``PlanningTerms.table``: the limits and their derived terms as one (10, J) array, the form the
+# compiled planner (``trajectory/compiled``) takes them in.
+LOWER, UPPER, VELOCITY, ACCELERATION, JERK = 0, 1, 2, 3, 4
+INV_VELOCITY, INV_ACCELERATION, INV_JERK, BRAKE_INV_ACCELERATION, BRAKE_RAMP = 5, 6, 7, 8, 9
 
 
 @dataclass(frozen=True)
@@ -32,6 +36,7 @@ class PlanningTerms:
     brake_ramp: FloatArray
     finite_velocity_or_acceleration: bool
     finite_jerk: bool
+    table: FloatArray  # (10, J), rows LOWER .. BRAKE_RAMP above
 
 
 class LimitsError(UttgError, ValueError):
@@ -82,26 +87,33 @@ class JointLimits:
         with np.errstate(invalid="ignore"):
             ramp = self.acceleration / self.jerk
         brakes = np.isfinite(ramp)
-        terms = PlanningTerms(
-            inv_velocity=1.0 / self.velocity,
-            inv_acceleration=1.0 / self.acceleration,
-            inv_jerk=1.0 / self.jerk,
-            brake_inv_acceleration=np.where(brakes, 1.0 / self.acceleration, 0.0),
-            brake_ramp=np.where(brakes, ramp, -np.inf),
+        table = np.stack(
+            [
+                self.lower,
+                self.upper,
+                self.velocity,
+                self.acceleration,
+                self.jerk,
+                1.0 / self.velocity,
+                1.0 / self.acceleration,
+                1.0 / self.jerk,
+                np.where(brakes, 1.0 / self.acceleration, 0.0),
+                np.where(brakes, ramp, -np.inf),
+            ]
+        )
+        table.setflags(write=False)
+        return PlanningTerms(
+            inv_velocity=table[INV_VELOCITY],
+            inv_acceleration=table[INV_ACCELERATION],
+            inv_jerk=table[INV_JERK],
+            brake_inv_acceleration=table[BRAKE_INV_ACCELERATION],
+            brake_ramp=table[BRAKE_RAMP],
             finite_velocity_or_acceleration=bool(
                 np.isfinite(self.velocity).any() or np.isfinite(self.acceleration).any()
             ),
             finite_jerk=bool(np.isfinite(self.jerk).any()),
+            table=table,
         )
-        for value in (
-            terms.inv_velocity,
-            terms.inv_acceleration,
-            terms.inv_jerk,
-            terms.brake_inv_acceleration,
-            terms.brake_ramp,
-        ):
-            value.setflags(write=False)
-        return terms
 
     @property
     def num_joints(self) -> int:

@@ -2,7 +2,9 @@
 
 Shared by both generator modes: it inserts points until the plan has at least 4 pieces (with fewer, the
 smoothing spline has no free parameter left and ignores its targets — spec §1.6), builds the weights
-(hard start, targets 1, predicted point ``w_pred``, inserted points ``w_ins``) and runs time scaling.
+(hard start, targets 1, predicted point ``w_pred``, inserted points ``w_ins``) and runs time scaling; every
+plan ends at rest, with a loosely weighted tail knot when the last interval is too short to brake in. One
+compiled call (:func:`uttg_collect.trajectory.compiled.plan.build_plan`) does all of it.
 """
 
 from __future__ import annotations
@@ -11,21 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uttg_collect.trajectory.compiled import plan
+from uttg_collect.trajectory.compiled.scaling import TOLERANCE
 from uttg_collect.trajectory.cubic_trajectory import CubicTrajectory
 from uttg_collect.trajectory.limits import JointLimits
-from uttg_collect.trajectory.time_scaling import solve_within_limits
-from uttg_collect.trajectory.types import BoolArray, FloatArray
-
-MIN_PIECES = 4
-TAIL_WEIGHT = 0.1
-
-
-def _braking_time(velocity: FloatArray, limits: JointLimits) -> float:
-    """Time to stop from ``velocity`` at the acceleration limit, plus the jerk-limited ramps (the slowest
-    joint with a finite acceleration limit; 0 if there is none)."""
-    terms = limits.planning_terms
-    t = float(np.fmax.reduce(np.abs(velocity) * terms.brake_inv_acceleration + terms.brake_ramp))  # NaN-skipping
-    return t if t > -np.inf else 0.0
+from uttg_collect.trajectory.smoothing_spline import SplineError, raise_for_status, smoothing_lambda
+from uttg_collect.trajectory.time_scaling import is_limited
+from uttg_collect.trajectory.types import FloatArray
 
 
 @dataclass(frozen=True)
@@ -49,20 +43,8 @@ class BuiltPlan:
     in_range: bool  # within position limits (or no further out than a start already beyond them)
 
 
-def _insert_points(
-    times: FloatArray, values: FloatArray, inv_w: FloatArray, inserted_inv_w: float
-) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
-    """Split the longest interval (earliest on ties) at its midpoint until there are MIN_PIECES pieces."""
-    is_original: BoolArray = np.ones(len(times), dtype=bool)
-    while len(times) - 1 < MIN_PIECES:
-        k = int(np.argmax(np.diff(times)))
-        mid_t = 0.5 * (times[k] + times[k + 1])
-        mid_v = 0.5 * (values[k] + values[k + 1])
-        times = np.insert(times, k + 1, mid_t)
-        values = np.insert(values, k + 1, mid_v, axis=0)
-        inv_w = np.insert(inv_w, k + 1, inserted_inv_w)
-        is_original = np.insert(is_original, k + 1, False)
-    return times, values, inv_w, is_original
+def _floats(x: FloatArray) -> FloatArray:
+    return x if x.dtype == np.float64 and x.flags.c_contiguous else np.ascontiguousarray(x, dtype=float)
 
 
 def build_plan(
@@ -74,22 +56,22 @@ def build_plan(
     use_jerk: bool = True,
 ) -> BuiltPlan:
     """Solve the smoothing spline through the request's knots within the limits."""
-    rel = np.concatenate(([0.0], np.asarray(request.knot_times, dtype=float) - request.start_time))
-    values = np.concatenate((np.asarray(request.q, dtype=float)[None, :], np.asarray(request.targets, dtype=float)))
-    inv_w = np.concatenate(([0.0], 1.0 / np.asarray(request.weights, dtype=float)))
-    # Every plan ends at rest; when the last interval is too short to brake from the current speed, time
-    # scaling would slow the whole plan down. A loosely weighted tail knot one braking time later gives
-    # the stop its room instead.
-    braking = _braking_time(request.qd, limits)
-    has_tail = braking > rel[-1] - rel[-2]
-    if has_tail:
-        rel = np.append(rel, rel[-1] + braking)
-        values = np.concatenate((values, values[-1:]))
-        inv_w = np.append(inv_w, 1.0 / TAIL_WEIGHT)
-    rel, values, inv_w, is_original = _insert_points(rel, values, inv_w, 1.0 / inserted_weight)
-    scaled = solve_within_limits(np.diff(rel), values, inv_w, mu, t_ref, request.qd, request.qdd, limits, use_jerk)
-    trajectory = CubicTrajectory(request.start_time, scaled.solution)
-    knot_times = request.start_time + scaled.solution.times[is_original][1 : len(request.knot_times) + 1]
+    targets = _floats(np.asarray(request.targets))
+    q, qd, qdd = (_floats(np.asarray(x)) for x in (request.q, request.qd, request.qdd))
+    knot_times, weights = _floats(np.asarray(request.knot_times)), _floats(np.asarray(request.weights))
+    joints = limits.num_joints
+    if targets.ndim != 2 or targets.shape[0] < 1 or targets.shape[1] != joints:
+        raise SplineError(f"targets must be (K >= 1, {joints}) for {joints} joints, got {targets.shape}")
+    count = targets.shape[0]
+    if q.shape != (joints,) or qd.shape != (joints,) or qdd.shape != (joints,):
+        raise SplineError(f"q, qd and qdd must be ({joints},), got {q.shape}, {qd.shape}, {qdd.shape}")
+    if knot_times.shape != (count,) or weights.shape != (count,):
+        raise SplineError(f"knot_times and weights must be ({count},), got {knot_times.shape}, {weights.shape}")
+    code, worst, times, values, accelerations, intervals, b, jerk, knot_times, in_range, _ = plan.build_plan(
+        float(request.start_time), q, qd, qdd, knot_times, targets, weights, limits.planning_terms.table,
+        is_limited(limits, use_jerk), use_jerk, float(mu), smoothing_lambda(mu, t_ref), float(inserted_weight),
+    )  # fmt: skip
+    raise_for_status(code, worst)
+    trajectory = CubicTrajectory.from_coefficients(request.start_time, times, values, accelerations, intervals, b, jerk)
     # Overshooting a position limit cannot be fixed by slowing down: reported separately.
-    in_range = trajectory.stays_within(*limits.allowed_range(request.q))
-    return BuiltPlan(trajectory=trajectory, knot_times=knot_times, feasible=scaled.feasible, in_range=in_range)
+    return BuiltPlan(trajectory, knot_times, feasible=worst <= 1.0 + TOLERANCE, in_range=in_range)
