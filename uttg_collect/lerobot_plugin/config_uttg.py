@@ -6,6 +6,7 @@ The inner source is ``uttg-record``'s ``--source`` choice, one level down:
     --teleop.source.type=scripted                       # virtual operator; needs a uttg sim robot
     --teleop.source.type=replay --teleop.source.repo_id=local/demo --teleop.source.root=DIR
     --teleop.source.type=pose_stream --teleop.source.port=5005
+    --teleop.source.type=webxr                          # phone / headset page, URL printed at connect
 
 ``--teleop.generator.mode`` / ``.predict`` / ``.method`` / ``.rate_out`` / ``.watchdog_s`` are ``uttg-record``'s
 ``--generator.*`` (the same :class:`~uttg_collect.settings.GeneratorSettings`); ``--teleop.ik.posture_weight``
@@ -27,7 +28,7 @@ from uttg_collect.sources.configs import ScriptedSourceConfig
 @TeleoperatorConfig.register_subclass("uttg")
 @dataclass(kw_only=True)
 class UttgConfig(TeleoperatorConfig):
-    #: the operator input: leader | scripted | replay | pose_stream (fields as uttg-record's --source.*);
+    #: the operator input: leader | scripted | replay | pose_stream | webxr (fields as uttg-record's --source.*);
     #: a ``SourceConfig`` (the annotation is the choice view that keeps draccus from nesting uttg in uttg)
     source: TeleopSourceChoice = field(default_factory=ScriptedSourceConfig)  # type: ignore[assignment]
     #: the trajectory generator: mode, predict, method, rate_out, watchdog_s (as uttg-record's --generator.*)

@@ -15,6 +15,7 @@ from uttg_collect.sources.configs import (
     ReplaySourceConfig,
     ScriptedSourceConfig,
     SourceConfig,
+    WebXRSourceConfig,
 )
 
 
@@ -63,9 +64,33 @@ def build_source(config: SourceConfig, robot_name: str) -> Source:
             workspace_margin_m=config.workspace_margin_m,
             robot=robot_name,
         )
+    if isinstance(config, WebXRSourceConfig):
+        return _webxr(config, robot_name)
     if isinstance(config, LeaderSourceConfig):
         return _leader(config, robot_name)
     raise SourceConfigError(f"unknown source config {type(config).__name__}")
+
+
+def _webxr(config: WebXRSourceConfig, robot_name: str) -> Source:
+    from uttg_collect.sources.webxr.security import read_token
+    from uttg_collect.sources.webxr.source import WebXRSource
+
+    return WebXRSource(
+        config.host,
+        config.port,
+        config.rate_hz,
+        token=read_token(config.token_file) if config.token_file else None,
+        tls=config.tls,
+        cert_dir=config.cert_dir,
+        allow_takeover=config.allow_takeover,
+        scale=config.scale,
+        arm=config.arm,
+        operator_yaw_deg=config.operator_yaw_deg,
+        workspace_margin_m=config.workspace_margin_m,
+        robot=robot_name,
+        max_message=config.max_message,
+        show_qr=config.show_qr,
+    )
 
 
 def _replay(config: ReplaySourceConfig) -> Source:

@@ -1,4 +1,4 @@
-"""Draccus configs of the input sources (``--source.type scripted|replay|pose_stream|leader``).
+"""Draccus configs of the input sources (``--source.type scripted|replay|pose_stream|webxr|leader``).
 
 LeRobot's convention: one dataclass per choice, registered by name; its fields become
 ``--source.<field>`` flags and YAML keys. The leader's ``teleop`` field is LeRobot's own
@@ -75,6 +75,39 @@ class PoseStreamSourceConfig(SourceConfig):
     #: pose of the sender's frame in the robot base frame
     base_from_sender_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     base_from_sender_rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@SourceConfig.register_subclass("webxr")
+@dataclass
+class WebXRSourceConfig(SourceConfig):
+    """A phone or XR headset through the project's WebXR page (``uttg_collect.sources.webxr``, docs/webxr.md)."""
+
+    #: 127.0.0.1: this machine only (a headset via ``adb reverse``); 0.0.0.0 or a LAN address for a phone on
+    #: Wi-Fi, which requires TLS
+    host: str = "127.0.0.1"
+    port: int = 8443
+    #: nominal frame rate of the device [Hz] (the generator's input period): phones ~30-60, headsets 72-120
+    rate_hz: float = 60.0
+    #: serve HTTPS/WSS with a self-signed certificate; unset: on for any non-loopback host (required there)
+    tls: bool | None = None
+    #: where the certificate is kept (default ~/.cache/uttg_collect/webxr)
+    cert_dir: str | None = None
+    #: file holding a fixed access token (a bookmarked URL keeps working); default: a new random token per run
+    token_file: str | None = None
+    #: let a second device take over from the connected one (default: it is refused and counted)
+    allow_takeover: bool = False
+    #: robot metres per hand metre while the clutch is held
+    scale: float = 1.0
+    #: the arm a phone (or one hand on a single-arm robot) drives: left | right
+    arm: str = "right"
+    #: which way the operator faces, turned from the robot's +x about its z axis [deg]
+    operator_yaw_deg: float = 0.0
+    #: how far beyond the arm's reach a target may go before it is pulled back [m]
+    workspace_margin_m: float = 0.25
+    #: largest message accepted [bytes]; larger ones are dropped and counted
+    max_message: int = 8192
+    #: print a QR code of the URL in the terminal
+    show_qr: bool = True
 
 
 @SourceConfig.register_subclass("leader")
