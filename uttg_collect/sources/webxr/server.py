@@ -158,6 +158,8 @@ class PageServer:
                     HTTPStatus.CONFLICT, "another controller is connected (start with --source.allow_takeover)\n"
                 )
             return None
+        if url.path == "/favicon.ico":
+            return Response(204, "No Content", Headers([("Content-Length", "0")]), b"")
         if url.path not in ASSETS:
             return connection.respond(HTTPStatus.NOT_FOUND, "not found\n")
         if url.path == "/" and not check_token(token, self.token):
