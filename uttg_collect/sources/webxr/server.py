@@ -40,7 +40,7 @@ logger = logging.getLogger(__name__)
 
 #: pings sent right after a connection opens, and their spacing [s]: a usable offset within ~0.2 s
 PING_BURST, PING_BURST_GAP_S = 8, 0.02
-PING_INTERVAL_S = 0.5
+PING_INTERVAL_S = 0.25
 #: pings whose pong has not come back are forgotten beyond this many
 MAX_OUTSTANDING = 32
 #: a frame beyond this closes the connection (websockets' own limit); frames below it but above the codec's
@@ -78,10 +78,12 @@ class PageServer:
         allow_takeover: bool = False,
         max_message: int = MAX_MESSAGE_BYTES,
         on_hello: Callable[[str, str], None] | None = None,
+        ping_interval_s: float = PING_INTERVAL_S,
     ) -> None:
         self.host, self.port, self.token = host, port, token
         self.on_pose, self.count, self.on_hello = on_pose, count, on_hello
         self.ssl_context, self.allow_takeover, self.max_message = ssl_context, allow_takeover, max_message
+        self.ping_interval_s = ping_interval_s
         self.peer: _Peer | None = None
         self.connections = 0
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -247,4 +249,4 @@ class PageServer:
                     else {}
                 )
                 await peer.ws.send(json.dumps({"type": "ping", "id": peer.next_id, **status}))
-                await asyncio.sleep(PING_BURST_GAP_S if k < PING_BURST else PING_INTERVAL_S)
+                await asyncio.sleep(PING_BURST_GAP_S if k < PING_BURST else self.ping_interval_s)

@@ -37,7 +37,7 @@ from uttg_collect.sources.webxr.clock_sync import ClockSync
 from uttg_collect.sources.webxr.clutch import ArmClutch, base_from_xr
 from uttg_collect.sources.webxr.codec import DECODE_KINDS, MAX_MESSAGE_BYTES, PoseMessage
 from uttg_collect.sources.webxr.security import Certificate, certificate, is_loopback, new_token
-from uttg_collect.sources.webxr.server import PageServer
+from uttg_collect.sources.webxr.server import PING_INTERVAL_S, PageServer
 
 logger = logging.getLogger(__name__)
 
@@ -86,6 +86,7 @@ class WebXRSource(Source):
         robot: str | None = None,
         max_message: int = MAX_MESSAGE_BYTES,
         show_qr: bool = True,
+        ping_interval_s: float = PING_INTERVAL_S,
     ) -> None:
         super().__init__()
         exposed = not is_loopback(host)
@@ -113,7 +114,7 @@ class WebXRSource(Source):
         self.tls, self.cert_dir, self.allow_takeover = bool(tls), cert_dir, allow_takeover
         self.scale, self.arm, self.workspace_margin_m, self.robot = float(scale), arm, workspace_margin_m, robot
         self.r_bd = base_from_xr(operator_yaw_deg)
-        self.max_message, self.show_qr = max_message, show_qr
+        self.max_message, self.show_qr, self.ping_interval_s = max_message, show_qr, ping_interval_s
         self.certificate: Certificate | None = None
         self.url = ""
         self.device = ""
@@ -153,6 +154,7 @@ class WebXRSource(Source):
             self.allow_takeover,
             self.max_message,
             self._on_hello,
+            self.ping_interval_s,
         )
         self.port = self._server.start()
         self.url = page_url("https" if self.tls else "http", self.host, self.port, self.token)
