@@ -4,7 +4,7 @@
 //   {viewer: {p, q}, inputs: [{handedness, grip: {p, q}, buttons: [{value, pressed}, ...], hand: {joint: {p, q}}}]}
 // Frames come every 1000 / __xrTest.rate ms.
 (() => {
-  const test = { rate: 72, modes: ["immersive-vr"], frame: () => ({ inputs: [] }), frames: 0 };
+  const test = { rate: 72, modes: ["immersive-vr"], frame: () => ({ inputs: [] }), frames: 0, times: [] };
   window.__xrTest = test;
   const pose = (v) => v && { transform: { position: { x: v.p[0], y: v.p[1], z: v.p[2], w: 1 },
                                             orientation: { x: v.q[0], y: v.q[1], z: v.q[2], w: v.q[3] } } };
@@ -35,7 +35,7 @@
     updateRenderState(s) { Object.assign(this.renderState, s); }
     async requestReferenceSpace(type) { return new Space(`ref:${type}`); }
     requestAnimationFrame(cb) {
-      setTimeout(() => { if (!this.ended) { test.frames += 1; const t = performance.now(); cb(t, new Frame(this, t)); } },
+      setTimeout(() => { if (!this.ended) { test.frames += 1; const t = performance.now(); test.times.push(t); cb(t, new Frame(this, t)); } },
                  1000 / test.rate);
       return 1;
     }
