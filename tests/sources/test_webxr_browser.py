@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.sources.webxr_browser import browser, open_page
 from tests.sources.webxr_helpers import HOME_TCP, open_source, wait_until
@@ -63,3 +64,55 @@ def test_the_page_streams_device_stamped_poses_and_reconnects(tmp_path) -> None:
             assert np.all(np.diff([s.t for s in again]) > 0)
     finally:
         source.close()
+
+
+@pytest.mark.slow
+def test_an_episode_recorded_from_the_browser_loads(tmp_path) -> None:
+    """``uttg-record --source.type webxr`` in its own process, the page in Chromium: the episode is saved, the
+    dataset loads, the left arm followed the controller, and the metadata holds the clock estimate."""
+    import json
+    import socket
+    import subprocess
+    import sys
+
+    from tests.cli.recording import SMALL, load_dataset
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    (tmp_path / "token").write_text(TOKEN)
+    root = tmp_path / "ds"
+    args = ["--source.type", "webxr", "--source.port", str(port), "--source.tls", "true",
+            "--source.cert_dir", str(tmp_path / "cert"), "--source.token_file", str(tmp_path / "token"),
+            "--source.show_qr", "false", "--robot", "aloha", "--dataset.root", str(root),
+            "--dataset.num_episodes", "1", "--dataset.episode_time_s", "4", "--dataset.fps", "10",
+            "--sim.cameras", "[]", *SMALL]  # fmt: skip
+    log = open(tmp_path / "record.log", "w+")
+    proc = subprocess.Popen([sys.executable, "-m", "uttg_collect.cli.record", *args], stdout=log, stderr=log)
+    try:
+        assert wait_until(lambda: "webxr: open this URL" in (tmp_path / "record.log").read_text(), 120.0)
+        url = f"https://127.0.0.1:{port}/?token={TOKEN}"
+        assert url in (tmp_path / "record.log").read_text()
+        from uttg_collect.sources.webxr.security import certificate
+
+        with browser(certificate("127.0.0.1", tmp_path / "cert").spki_sha256) as context:
+            page, response = open_page(context, url)
+            assert response.status == 200
+            page.click("#start-vr")
+            assert proc.wait(timeout=180) == 0, (tmp_path / "record.log").read_text()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        log.close()
+    ds = load_dataset(root)
+    assert ds.num_episodes == 1 and len(ds) >= 30
+    action = np.stack([ds[i]["action"].numpy() for i in range(len(ds))])
+    assert np.ptp(action[:, :6], axis=0).max() > 0.02  # the left arm moved with the circling controller
+    (meta_path,) = sorted((root / "meta" / "uttg" / "episodes").glob("episode_*.json"))
+    meta = json.loads(meta_path.read_text())
+    clock = meta["source"]["clock"]
+    assert meta["source"]["type"] == "webxr" and clock["exchanges"] > 5 and clock["rtt_ms_min"] < 50
+    inputs = np.load(meta_path.with_suffix(".npz"))
+    delay_ms = 1e3 * (inputs["input_arrival"] - inputs["input_stamp"])
+    print(f"recorded: {len(ds)} frames, clock {clock}; page -> pipeline delay p50 "
+          f"{np.percentile(delay_ms, 50):.2f} ms, p99 {np.percentile(delay_ms, 99):.2f} ms")  # fmt: skip

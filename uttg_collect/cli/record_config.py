@@ -24,7 +24,7 @@ preload_teleop_config()  # before sources.configs: its LeRobot import then skips
 from uttg_collect.sources.configs import ScriptedSourceConfig, SourceConfig  # noqa: E402
 
 #: source types that read live input (they need the wall clock)
-LIVE_SOURCES = ("pose_stream", "leader")
+LIVE_SOURCES = ("pose_stream", "webxr", "leader")
 
 
 class RecordConfigError(ConfigError):

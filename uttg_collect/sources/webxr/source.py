@@ -181,6 +181,7 @@ class WebXRSource(Source):
             for clutch, pose in zip(self._clutches, tcp, strict=True):
                 clutch.reset(pose)
             self._grippers = np.clip(measured[list(self.context.gripper_indices)], 0.0, 1.0)
+            self._last_stamp = -np.inf  # the pipeline clock restarts with the episode
         self.discard_pending()
 
     def poll(self, now: float) -> list[Sample]:
