@@ -1,12 +1,15 @@
 """Live-mode servo timing: how far each output tick's command send lands from its ideal instant.
 
-    uv run python scripts/bench_live_jitter.py [--rate 200] [--seconds 20] [--camera] [--plugin] [--json out.json]
+    uv run python scripts/bench_live_jitter.py [--rate 200] [--seconds 20] [--robot aloha|franka] [--method M]
+                                               [--camera] [--plugin] [--json out.json]
+    # 1 kHz Franka, rapid mode re-planning at every output tick:
+    uv run python scripts/bench_live_jitter.py --robot franka --rate 1000 --seconds 60 --method uttg-rapid+kf:tick=1
 
 Runs the wall-clock pipeline (servo thread, input thread, the planner process, frame thread) and reports the
 send lateness ``t_send - t_k`` (p50/p99/max) and the period jitter ``|(t_send,k+1 - t_send,k) - T|``.
 
-- default: ``uttg-record``'s loop with the scripted ALOHA operator (the env simulated in lock-step with the
-  wall clock); ``--camera`` also renders and encodes one 640x480 camera at 50 fps meanwhile;
+- default: ``uttg-record``'s loop with the scripted operator of the robot's task (the env simulated in
+  lock-step with the wall clock); ``--camera`` also renders and encodes one 640x480 camera at 50 fps meanwhile;
 - ``--plugin``: LeRobot's own ``lerobot-teleoperate`` loop (``teleop_loop``, 30 fps) with the ``uttg``
   teleoperator fed by a leader arm (the plugin tests' simulated leader: a ramp plus a 1 Hz sine, read at
   50 Hz) driving a camera-less ``uttg_sim_aloha``; the servo ticks are those of the teleoperator's servo thread.
@@ -51,6 +54,7 @@ def main() -> int:
     parser.add_argument("--rate", type=float, default=200.0, help="output (servo) rate [Hz]")
     parser.add_argument("--seconds", type=float, default=20.0, help="measured time (scripted episodes, repeated)")
     parser.add_argument("--method", default="uttg-smooth")
+    parser.add_argument("--robot", default="aloha", help="robot parameter file (its default env and task)")
     parser.add_argument("--camera", action="store_true", help="record one 640x480 camera at 50 fps meanwhile")
     parser.add_argument("--plugin", action="store_true", help="lerobot-teleoperate's loop with the uttg teleoperator")
     parser.add_argument("--json", type=Path, default=None)
@@ -64,7 +68,10 @@ def main() -> int:
     cameras = ("top",) if args.camera else ()
     rig = Rig(
         RigConfig(
-            robot="aloha", generator=GeneratorSettings(method=args.method, rate_out=args.rate), fps=50, cameras=cameras
+            robot=args.robot,
+            generator=GeneratorSettings(method=args.method, rate_out=args.rate),
+            fps=50,
+            cameras=cameras,
         ),
         ScriptedSource(25.0),
     )
@@ -79,7 +86,7 @@ def main() -> int:
             "local/jitter",
             Path(tempfile.mkdtemp()) / "ds",
             50,
-            "aloha",
+            args.robot,
             tuple(rig.robot.action_names),
             cameras,
             480,
@@ -165,6 +172,7 @@ def report(args, late: list, send_times: list, measured: float, load_before, bar
         "ticks": int(lateness_ms.size),
         "camera": bool(args.camera),
         "loop": "lerobot-teleoperate + uttg teleoperator" if args.plugin else "uttg-record",
+        "robot": "aloha" if args.plugin else args.robot,
         "method": args.method,
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         "cpus": os.cpu_count(),
@@ -182,13 +190,15 @@ def report(args, late: list, send_times: list, measured: float, load_before, bar
             "max": float(period_err_ms.max()),
         },
         "ticks_over_1ms": int((lateness_ms > 1.0).sum()),
+        "ticks_over_2ms": int((lateness_ms > 2.0).sum()),
         "bare_loop_lateness_ms": bare,
     }
     lat, per = report["lateness_ms"], report["period_jitter_ms"]
     print(
         f"{report['loop']}: {report['ticks']} ticks at {args.rate:g} Hz{' + camera' if args.camera else ''}: lateness p50 "
         f"{lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.2f} ms; period jitter p99 "
-        f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late (bare sleep loop on this machine: "
+        f"{per['p99']:.3f} ms; {report['ticks_over_1ms']} ticks > 1 ms late, {report['ticks_over_2ms']} > 2 ms "
+        f"(bare sleep loop on this machine: "
         f"p99 {bare['p99']:.3f} ms, max {bare['max']:.2f} ms; load {load_before[0]:.2f})"
     )
     if args.json:

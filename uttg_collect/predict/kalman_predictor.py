@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import cast
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -108,6 +107,7 @@ class KalmanPredictor:
         self.num_joints = num_joints
         order = self.config.order
         self._eye = np.eye(num_joints)
+        self._joint_index = np.arange(num_joints)
         self._filter = KalmanFilter(dim_x=order * num_joints, dim_z=num_joints)
         self._filter.H = np.kron(self._eye, np.eye(1, order))
         self._filter.R = np.eye(num_joints) * self.config.measurement_std**2
@@ -129,11 +129,18 @@ class KalmanPredictor:
         return self._t
 
     def _block(self, small: FloatArray) -> FloatArray:
-        return cast(FloatArray, np.kron(self._eye, small))  # float64 in, float64 out
+        """``kron(I_J, small)``: the same per-joint matrix on every diagonal block (written directly, as
+        ``np.kron`` costs tens of microseconds per call at this size and runs three times per sample)."""
+        joints, order = self.num_joints, self.config.order
+        big = np.zeros((joints, order, joints, order))
+        big[self._joint_index, :, self._joint_index, :] = small
+        return big.reshape(joints * order, joints * order)
 
     def _shift(self, x: FloatArray, dt: float) -> FloatArray:
-        """The state's polynomial re-expressed ``dt`` later (exact: a polynomial's Taylor shift)."""
-        return self._block(_transition(dt, self.config.order)) @ x
+        """The state's polynomial re-expressed ``dt`` later (exact: a polynomial's Taylor shift), joint by joint."""
+        order = self.config.order
+        shifted = x.reshape(self.num_joints, order) @ _transition(dt, order).T
+        return shifted.reshape(-1, 1)
 
     def update(self, t: float, q: FloatArray) -> None:
         cfg = self.config

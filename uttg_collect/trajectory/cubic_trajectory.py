@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uttg_collect.trajectory.compiled.cubic import cubic_state
 from uttg_collect.trajectory.piecewise import PiecewisePolynomial
 from uttg_collect.trajectory.smoothing_spline import SplineSolution
 from uttg_collect.trajectory.types import FloatArray
@@ -96,17 +97,7 @@ class CubicTrajectory:
 
     def state(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position, velocity, acceleration at absolute time ``t``."""
-        tau = t - self.start_time
-        if tau <= 0.0:
-            return self.values[0].copy(), self._b[0].copy(), self.accelerations[0].copy()
-        if tau >= self.times[-1]:
-            zeros = np.zeros_like(self.values[-1])
-            return self.values[-1].copy(), zeros, zeros.copy()
-        k, x = self._locate(t)
-        s, b, m, j = self.values[k], self._b[k], self.accelerations[k], self._j[k]
-        q = s + x * (b + x * (0.5 * m + x * j / 6.0))
-        qd = b + x * (m + 0.5 * x * j)
-        qdd = m + x * j
+        q, qd, qdd = cubic_state(self.times, self.values, self._b, self.accelerations, self._j, t - self.start_time)
         return q, qd, qdd
 
     def piecewise(self) -> PiecewisePolynomial:

@@ -27,6 +27,7 @@ import numpy as np
 
 from uttg_collect.trajectory.adaptive import lead_factor
 from uttg_collect.trajectory.chained import ChainedTrajectory
+from uttg_collect.trajectory.compiled.reach import within_reach
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.one_euro import OneEuroFilter
@@ -357,19 +358,7 @@ class OnlineGenerator(Follower):
         runs near the limits; the unclamped newest target returns at the next re-plan.
         """
         lim = self.limits
-        tau = horizon[:, None]
-
-        def reach(v0: FloatArray) -> FloatArray:
-            v0 = np.minimum(v0, lim.velocity)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                t_acc = np.clip((lim.velocity - v0) / lim.acceleration, 0.0, None)
-                t_a = np.minimum(tau, t_acc)
-                d = v0 * t_a + 0.5 * lim.acceleration * t_a**2 + lim.velocity * (tau - t_a)
-            return np.where(np.isfinite(d), d, np.inf)
-
-        up = q + fraction * reach(qd)
-        down = q - fraction * reach(-qd)
-        return np.clip(targets, down, up)
+        return within_reach(q, qd, horizon, targets, fraction, lim.velocity, lim.acceleration)
 
     # -- shared -----------------------------------------------------------------------------------
     def _prediction(self, now: float, at: float) -> FloatArray | None:
