@@ -25,7 +25,7 @@ def cubic_state(
         for i in range(joints):
             q[i], qd[i], qdd[i] = values[n, i], 0.0, 0.0
         return q, qd, qdd
-    k = min(max(np.searchsorted(times, tau, side="right") - 1, 0), n - 1)
+    k = min(max(int(np.searchsorted(times, tau, side="right")) - 1, 0), n - 1)
     x = tau - times[k]
     for i in range(joints):
         s, v, m, j = values[k, i], b[k, i], accelerations[k, i], jerk[k, i]
