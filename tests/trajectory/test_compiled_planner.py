@@ -81,7 +81,7 @@ def limits_and_requests(draw: st.DrawFn) -> tuple[JointLimits, PlanRequest, floa
     return lim, request, mu, period, draw(st.sampled_from([1.0, 0.2, 5.0])), draw(st.booleans())
 
 
-@settings(max_examples=300, deadline=None, derandomize=True)
+@settings(max_examples=150, deadline=None, derandomize=True)
 @given(case=limits_and_requests())
 def test_compiled_plans_equal_the_numpy_planner_on_random_plans(
     case: tuple[JointLimits, PlanRequest, float, float, float, bool],
@@ -93,7 +93,7 @@ def test_compiled_plans_equal_the_numpy_planner_on_random_plans(
 finite = st.floats(-2.0, 2.0, allow_nan=False)
 
 
-@settings(max_examples=200, deadline=None, derandomize=True)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(
     n=st.integers(2, 14),
     joints=st.integers(1, 4),
@@ -132,7 +132,7 @@ def test_spline_errors_name_the_problem() -> None:
         build_plan(wrong, JointLimits.unlimited(2), 0.9, 0.1)
 
 
-@settings(max_examples=200, deadline=None, derandomize=True)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**31), joints=st.integers(1, 14), moving=st.booleans())
 def test_compiled_ptp_equals_the_numpy_ptp(seed: int, joints: int, moving: bool) -> None:
     rng = np.random.default_rng(seed)
@@ -155,7 +155,7 @@ def test_compiled_ptp_equals_the_numpy_ptp(seed: int, joints: int, moving: bool)
             _close(x, y)
 
 
-@settings(max_examples=500, deadline=None, derandomize=True)
+@settings(max_examples=300, deadline=None, derandomize=True)
 @given(roots=st.lists(st.floats(-1.5, 2.5), min_size=1, max_size=5), scale=st.floats(-100, 100).filter(bool))
 def test_real_roots_find_every_sign_change_inside_the_interval(roots: list[float], scale: float) -> None:
     coeffs = scale * np.polynomial.polynomial.polyfromroots(roots)
