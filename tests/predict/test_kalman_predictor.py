@@ -139,14 +139,14 @@ def test_simultaneous_samples_are_one_measurement_with_combined_noise() -> None:
         one.update(t, ramp(t)[:2])
     t = 5 * T
     z1, z2 = ramp(t)[:2] + 0.003, ramp(t)[:2] - 0.001
-    two._filter.R = np.eye(2) * sigma**2
+    two._filter.R = np.array([[sigma**2]])  # the joints' shared measurement noise
     # Bring `one` to the same prior as `two` (up to here both saw the same data with different R).
-    one._filter.x = two._filter.x.copy()
+    one._state = two._state.copy()
     one._filter.P = two._filter.P.copy()
     two.update(t, z1)
     two.update(t, z2)
     one.update(t, 0.5 * (z1 + z2))
-    np.testing.assert_allclose(two._filter.x, one._filter.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(two._state, one._state, rtol=0, atol=1e-12)
     np.testing.assert_allclose(two._filter.P, one._filter.P, rtol=1e-9, atol=1e-15)
 
 

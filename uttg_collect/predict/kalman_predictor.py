@@ -1,7 +1,11 @@
 """Kalman-filter motion predictor for operator input (spec §6), built on filterpy.
 
-One filter per joint, identical in structure and independent, stacked block-diagonally into a single
-filterpy ``KalmanFilter`` so a whole input sample is one vectorized update (no Python loop over joints).
+One filter per joint, identical in structure and independent: every joint has the same model (``F``, ``Q``,
+``H``, ``R``, initial ``P``) and is measured at every sample, so all joints share one covariance and one gain.
+A filterpy ``KalmanFilter`` of one joint's model carries that covariance recursion; the joints' states are
+one ``(J, order)`` array advanced with its ``F`` and corrected with its gain ``K``. This is exactly the
+block-diagonal stacked filter (checked to 1e-15), at the cost of an ``order``-sized filter per sample
+instead of a ``J·order``-sized one: the predictor runs inside the re-plan tick of every actuator group.
 Constant-velocity (white-acceleration) or constant-acceleration (white-jerk) model.
 
 Time steps
@@ -106,11 +110,12 @@ class KalmanPredictor:
         self.config = config or PredictorConfig()
         self.num_joints = num_joints
         order = self.config.order
-        self._eye = np.eye(num_joints)
-        self._joint_index = np.arange(num_joints)
-        self._filter = KalmanFilter(dim_x=order * num_joints, dim_z=num_joints)
-        self._filter.H = np.kron(self._eye, np.eye(1, order))
-        self._filter.R = np.eye(num_joints) * self.config.measurement_std**2
+        # one joint's filter: its covariance and gain are every joint's (see the module docstring)
+        self._filter = KalmanFilter(dim_x=order, dim_z=1)
+        self._filter.H = np.eye(1, order)
+        self._filter.R = np.array([[self.config.measurement_std**2]])
+        self._state = np.zeros((num_joints * order, 1))  # joint-major: [q_0, v_0, (a_0), q_1, ...]
+        self._no_innovation = np.zeros((1, 1))
         self.resets = 0
         self.reset()
 
@@ -127,14 +132,6 @@ class KalmanPredictor:
     @property
     def last_stamp(self) -> float | None:
         return self._t
-
-    def _block(self, small: FloatArray) -> FloatArray:
-        """``kron(I_J, small)``: the same per-joint matrix on every diagonal block (written directly, as
-        ``np.kron`` costs tens of microseconds per call at this size and runs three times per sample)."""
-        joints, order = self.num_joints, self.config.order
-        big = np.zeros((joints, order, joints, order))
-        big[self._joint_index, :, self._joint_index, :] = small
-        return big.reshape(joints * order, joints * order)
 
     def _shift(self, x: FloatArray, dt: float) -> FloatArray:
         """The state's polynomial re-expressed ``dt`` later (exact: a polynomial's Taylor shift), joint by joint."""
@@ -158,16 +155,21 @@ class KalmanPredictor:
             self._previous = None
             x = np.zeros((self.num_joints, order))
             x[:, 0] = q
-            self._filter.x = x.reshape(-1, 1)
-            p0 = np.diag([cfg.measurement_std**2, cfg.initial_velocity_std**2, cfg.initial_acceleration_std**2][:order])
-            self._filter.P = self._block(p0)
+            self._state = x.reshape(-1, 1)
+            self._filter.x = np.zeros((order, 1))
+            self._filter.P = np.diag(
+                [cfg.measurement_std**2, cfg.initial_velocity_std**2, cfg.initial_acceleration_std**2][:order]
+            )
         else:
             dt = t - self._t
             self._previous = (t, self._blended_state(t, self._t))
-            self._filter.predict(
-                F=self._block(_transition(dt, order)), Q=self._block(_process_noise(dt, order, cfg.process_noise))
-            )
-            self._filter.update(q.reshape(-1, 1))
+            transition = _transition(dt, order)
+            # the shared covariance: prior, gain, posterior (the filter's own state stays zero: no innovation)
+            self._filter.predict(F=transition, Q=_process_noise(dt, order, cfg.process_noise))
+            self._filter.update(self._no_innovation)
+            states = self._state.reshape(self.num_joints, order) @ transition.T
+            states += (q - states[:, 0])[:, None] * self._filter.K[:, 0]
+            self._state = states.reshape(-1, 1)
         self._t = t
         self._samples += 1
 
@@ -181,7 +183,7 @@ class KalmanPredictor:
     def _blended_state(self, at: float, newest: float) -> FloatArray:
         """The state whose extrapolation is the (blended) prediction as of ``now = at``, expressed at ``at``
         (``newest``: the stamp of the newest sample, ``self._t``)."""
-        current = self._shift(self._filter.x, at - newest)
+        current = self._shift(self._state, at - newest)
         alpha = self._alpha(at)
         if alpha >= 1.0 or self._previous is None:  # alpha < 1 only with a previous prediction
             return current
@@ -204,7 +206,7 @@ class KalmanPredictor:
         """
         if not self.ready or self._t is None:  # ready: at least one sample, so a stamp
             return None
-        current = self._extrapolate(self._t, self._filter.x, t)
+        current = self._extrapolate(self._t, self._state, t)
         alpha = self._alpha(now)
         if alpha >= 1.0 or self._previous is None:  # alpha < 1 only with a previous prediction
             return current
@@ -214,12 +216,12 @@ class KalmanPredictor:
     def velocity(self) -> FloatArray | None:
         if self._t is None:
             return None
-        velocity: FloatArray = self._filter.x.reshape(self.num_joints, self.config.order)[:, 1].copy()
+        velocity: FloatArray = self._state.reshape(self.num_joints, self.config.order)[:, 1].copy()
         return velocity
 
     def acceleration(self) -> FloatArray | None:
         """Estimated acceleration ("ca" model), or None ("cv" or no sample yet)."""
         if self._t is None or self.config.order != 3:
             return None
-        acceleration: FloatArray = self._filter.x.reshape(self.num_joints, 3)[:, 2].copy()
+        acceleration: FloatArray = self._state.reshape(self.num_joints, 3)[:, 2].copy()
         return acceleration
