@@ -31,6 +31,7 @@ import numpy as np
 from uttg_collect.errors import UttgError
 from uttg_collect.pipeline.plan_board import PlanBoard, board_size
 from uttg_collect.pipeline.planner import SAMPLE_ERRORS, Planner, PlannerSpec
+from uttg_collect.trajectory.compiled.warmup import load_kernels
 
 logger = logging.getLogger(__name__)
 
@@ -45,6 +46,9 @@ NICE = 0
 
 class PlannerProcessError(UttgError, RuntimeError):
     """The planner process died or did not answer; the message says what it reported."""
+
+
+READY_TIMEOUT_S = 300.0
 
 
 def _ring(shm: shared_memory.SharedMemory, width: int) -> np.ndarray:
@@ -67,6 +71,7 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
     assert ring is not None and board is not None
     dt = 1.0 / spec.rate_out
     planner = Planner(spec)  # first use imports and builds: not in an episode
+    load_kernels()  # the compiled planner's first call loads (or compiles) its kernels: not in an episode
     active, epoch, k, version = False, 0.0, 0, None
     counters = {"skipped_ticks": 0, "late_plans": 0}
     parent = os.getppid()
@@ -182,7 +187,9 @@ class PlannerProcess:
         self._proc.start()
         self.error: str | None = None
         self._previous_episode = False
-        self._expect("ready", timeout=60.0)
+        # ready = imported, built and the kernels loaded; a first-ever run compiles them (~15 s, more on a
+        # loaded machine)
+        self._expect("ready", timeout=READY_TIMEOUT_S)
 
     def _expect(self, kind: str, timeout: float) -> tuple:
         deadline = time.monotonic() + timeout

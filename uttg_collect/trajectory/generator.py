@@ -27,6 +27,7 @@ import numpy as np
 
 from uttg_collect.trajectory.adaptive import lead_factor
 from uttg_collect.trajectory.chained import ChainedTrajectory
+from uttg_collect.trajectory.compiled.arrays import c_floats
 from uttg_collect.trajectory.compiled.reach import within_reach
 from uttg_collect.trajectory.follower import Follower, State
 from uttg_collect.trajectory.limits import JointLimits
@@ -358,7 +359,9 @@ class OnlineGenerator(Follower):
         runs near the limits; the unclamped newest target returns at the next re-plan.
         """
         lim = self.limits
-        return within_reach(q, qd, horizon, targets, fraction, lim.velocity, lim.acceleration)
+        return within_reach(
+            c_floats(q), c_floats(qd), c_floats(horizon), c_floats(targets), fraction, lim.velocity, lim.acceleration
+        )
 
     # -- shared -----------------------------------------------------------------------------------
     def _prediction(self, now: float, at: float) -> FloatArray | None:

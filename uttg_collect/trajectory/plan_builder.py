@@ -11,9 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from uttg_collect.trajectory.compiled import plan
+from uttg_collect.trajectory.compiled.arrays import c_floats
 from uttg_collect.trajectory.compiled.scaling import TOLERANCE
 from uttg_collect.trajectory.cubic_trajectory import CubicTrajectory
 from uttg_collect.trajectory.limits import JointLimits
@@ -43,10 +42,6 @@ class BuiltPlan:
     in_range: bool  # within position limits (or no further out than a start already beyond them)
 
 
-def _floats(x: FloatArray) -> FloatArray:
-    return x if x.dtype == np.float64 and x.flags.c_contiguous else np.ascontiguousarray(x, dtype=float)
-
-
 def build_plan(
     request: PlanRequest,
     limits: JointLimits,
@@ -56,9 +51,9 @@ def build_plan(
     use_jerk: bool = True,
 ) -> BuiltPlan:
     """Solve the smoothing spline through the request's knots within the limits."""
-    targets = _floats(np.asarray(request.targets))
-    q, qd, qdd = (_floats(np.asarray(x)) for x in (request.q, request.qd, request.qdd))
-    knot_times, weights = _floats(np.asarray(request.knot_times)), _floats(np.asarray(request.weights))
+    targets = c_floats(request.targets)
+    q, qd, qdd = (c_floats(x) for x in (request.q, request.qd, request.qdd))
+    knot_times, weights = c_floats(request.knot_times), c_floats(request.weights)
     joints = limits.num_joints
     if targets.ndim != 2 or targets.shape[0] < 1 or targets.shape[1] != joints:
         raise SplineError(f"targets must be (K >= 1, {joints}) for {joints} joints, got {targets.shape}")

@@ -10,20 +10,17 @@ from __future__ import annotations
 import numpy as np
 
 from uttg_collect.trajectory.compiled import quintic
+from uttg_collect.trajectory.compiled.arrays import c_floats
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.piecewise import PiecewisePolynomial
 from uttg_collect.trajectory.types import FloatArray
-
-
-def _floats(x: FloatArray) -> FloatArray:
-    return np.ascontiguousarray(x, dtype=float)
 
 
 def rest_to_rest_duration(q0: FloatArray, qf: FloatArray, limits: JointLimits, min_duration: float = 0.0) -> float:
     """Minimal synchronized duration T* of the rest-to-rest quintic."""
     return float(
         quintic.rest_to_rest_duration(
-            _floats(q0), _floats(qf), limits.velocity, limits.acceleration, limits.jerk, float(min_duration)
+            c_floats(q0), c_floats(qf), limits.velocity, limits.acceleration, limits.jerk, float(min_duration)
         )
     )
 
@@ -36,8 +33,8 @@ class QuinticTrajectory:
     ) -> None:
         self.start_time = float(start_time)
         self.duration = float(duration)
-        self.qf = _floats(qf).copy()
-        self.coeffs: FloatArray = quintic.coefficients(_floats(q0), _floats(v0), _floats(a0), self.qf, self.duration)
+        self.qf = c_floats(qf).copy()
+        self.coeffs: FloatArray = quintic.coefficients(c_floats(q0), c_floats(v0), c_floats(a0), self.qf, self.duration)
 
     @property
     def end_time(self) -> float:
@@ -92,10 +89,10 @@ def plan_ptp(
     min_duration: float = 0.0,
 ) -> QuinticTrajectory:
     """Shortest feasible synchronized quintic from (q0, v0, a0) to (qf, 0, 0)."""
-    q0, qf = _floats(q0), _floats(qf)
+    q0, qf = c_floats(q0), c_floats(qf)
     zeros = np.zeros_like(q0)
-    v0 = zeros if v0 is None else _floats(v0)
-    a0 = zeros if a0 is None else _floats(a0)
+    v0 = zeros if v0 is None else c_floats(v0)
+    a0 = zeros if a0 is None else c_floats(a0)
     t_lo = max(rest_to_rest_duration(q0, qf, limits, min_duration), 1e-3)
     if not (np.any(v0) or np.any(a0)):
         return QuinticTrajectory(start_time, q0, v0, a0, qf, t_lo)

@@ -16,6 +16,7 @@ import numpy as np
 
 from uttg_collect.errors import UttgError
 from uttg_collect.trajectory.compiled import status
+from uttg_collect.trajectory.compiled.arrays import c_floats
 from uttg_collect.trajectory.compiled.spline import refit, spline_work
 from uttg_collect.trajectory.types import FloatArray
 
@@ -88,11 +89,10 @@ def solve_smoothing_spline(
     v0, a0: ``(J,)`` start velocity/acceleration; v_end, a_end: end state (default rest).
     ``constrain_acceleration=False`` drops the acceleration conditions (the C1-only form of spec §1.5).
     """
-    intervals = np.ascontiguousarray(intervals, dtype=float)
-    data = np.ascontiguousarray(data, dtype=float)
+    intervals, data = c_floats(intervals), c_floats(data)
     n = check_plan_shape(intervals, data)
     joints = data.shape[1]
-    p = np.ascontiguousarray(weights_inv, dtype=float)
+    p = c_floats(weights_inv)
     if p.shape != (n + 1,):
         raise SplineError(f"weights_inv must be (N+1,) = ({n + 1},), got shape {p.shape}")
     if np.any(p < 0):
@@ -102,7 +102,7 @@ def solve_smoothing_spline(
     zeros = np.zeros(joints)
 
     def state(x: FloatArray | None) -> FloatArray:
-        return zeros if x is None else np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (joints,)))
+        return zeros if x is None else c_floats(np.broadcast_to(np.asarray(x, dtype=float), (joints,)))
 
     values, accelerations = np.empty((n + 1, joints)), np.empty((n + 1, joints))
     lam = smoothing_lambda(mu, t_ref)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uttg_collect.trajectory.compiled import scaling
+from uttg_collect.trajectory.compiled.arrays import c_floats
 from uttg_collect.trajectory.compiled.scaling import TOLERANCE
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.smoothing_spline import (
@@ -55,14 +56,14 @@ def solve_within_limits(
 ) -> ScaledPlan:
     """Solve the plan, then stretch intervals until every piece is within limits (or iterations run out)."""
     intervals = np.array(intervals, dtype=float)
-    data = np.ascontiguousarray(data, dtype=float)
+    data = c_floats(data)
     n = check_plan_shape(intervals, data)
     joints = data.shape[1]
-    p = np.ascontiguousarray(weights_inv, dtype=float)
+    p = c_floats(weights_inv)
     values, accelerations = np.empty((n + 1, joints)), np.empty((n + 1, joints))
     code, worst, iterations = scaling.solve_within_limits(
         intervals, data, p, smoothing_lambda(mu, t_ref), float(mu),
-        np.ascontiguousarray(v0, dtype=float), np.ascontiguousarray(a0, dtype=float),
+        c_floats(v0), c_floats(a0),
         limits.planning_terms.table, is_limited(limits, use_jerk), use_jerk, values, accelerations,
     )  # fmt: skip
     raise_for_status(code, worst)
