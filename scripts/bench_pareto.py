@@ -95,6 +95,24 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
+        "--stamps",
+        choices=("sender", "arrival", "device"),
+        default=None,
+        help="override every case's stamps (device: the WebXR clock handshake over the same link)",
+    )
+    parser.add_argument(
+        "--noise-mm", type=float, default=None, help="override the pose conditions' position noise (1 sigma, mm)"
+    )
+    parser.add_argument(
+        "--noise-deg", type=float, default=None, help="override the pose conditions' rotation noise (1 sigma, deg)"
+    )
+    parser.add_argument(
+        "--reader",
+        choices=("newest", "every"),
+        default=None,
+        help="override how messages released together are read (newest wins, or every one)",
+    )
+    parser.add_argument(
         "--frontier-delays",
         default="0,0.25,0.5,0.75,1,1.5,2,2.5",
         help="design delays of the LTI fits, in input periods",
@@ -128,7 +146,14 @@ def main() -> int:
     rows: list[str] = []
     for case in args.cases.split(","):
         name, rate, extra = parse_case(case)
-        cond = resolve_condition(name, seed=args.seed)
+        cond = resolve_condition(
+            name,
+            seed=args.seed,
+            stamps=args.stamps,
+            reader=args.reader,
+            noise_mm=args.noise_mm,
+            noise_deg=args.noise_deg,
+        )
         if extra:
             cond = dataclasses.replace(cond, delay_s=cond.delay_s + extra)
         if case in reused:

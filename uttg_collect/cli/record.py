@@ -64,6 +64,7 @@ def _register_teleoperators() -> None:
         "homunculus",
         "gamepad",
         "keyboard",
+        "phone",
     ):
         try:
             importlib.import_module(f"lerobot.teleoperators.{name}")

@@ -93,6 +93,14 @@ def _webxr(config: WebXRSourceConfig, robot_name: str) -> Source:
     )
 
 
+def _phone(config: LeaderSourceConfig) -> Source:
+    from uttg_collect.sources.phone import PhoneMapper, PhoneSource
+
+    options = config.phone
+    mapper = PhoneMapper(getattr(config.teleop, "phone_os", None), options.arm, options.scale, options.gripper_speed)
+    return PhoneSource(mapper, teleop_config=config.teleop, rate_hz=config.rate_hz)
+
+
 def _replay(config: ReplaySourceConfig) -> Source:
     from uttg_collect.sources.recordings import load_lerobot, load_npz
     from uttg_collect.sources.replay import ReplaySource
@@ -120,6 +128,8 @@ def _leader(config: LeaderSourceConfig, robot_name: str) -> Source:
             "leader: set the teleoperator as in LeRobot, e.g. --source.teleop.type=so101_leader "
             "--source.teleop.port=/dev/ttyACM0 --source.teleop.id=my_leader"
         )
+    if config.teleop.type == "phone":
+        return _phone(config)
     if config.mapping == "joints":
         follower = load_robot(robot_name)
         mapper: JointMapper | FkMapper = JointMapper(config.joint_map, follower.action_names, follower.home_action)

@@ -110,10 +110,22 @@ class WebXRSourceConfig(SourceConfig):
     show_qr: bool = True
 
 
+@dataclass
+class PhoneOptions:
+    """``--source.teleop.type=phone``: how LeRobot's phone pose drives the robot (``sources.phone``)."""
+
+    #: the arm the phone drives on a bimanual robot: left | right
+    arm: str = "right"
+    #: robot metres per phone metre while enabled
+    scale: float = 1.0
+    #: gripper openings per second at full gripper_vel (Android: button A closes, B opens)
+    gripper_speed: float = 1.0
+
+
 @SourceConfig.register_subclass("leader")
 @dataclass
 class LeaderSourceConfig(SourceConfig):
-    """A LeRobot teleoperator (leader arm) polled on its own thread."""
+    """A LeRobot teleoperator (leader arm, or LeRobot's ``phone`` through IK) polled on its own thread."""
 
     teleop: TeleoperatorConfig | None = None
     #: "joints" (same kinematics, joint_map) or "fk" (leader FK -> follower IK)
@@ -127,3 +139,5 @@ class LeaderSourceConfig(SourceConfig):
     base_from_leader_rpy: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     rate_hz: float = 50.0
     calibrate: bool = False
+    #: used only with --source.teleop.type=phone
+    phone: PhoneOptions = field(default_factory=PhoneOptions)

@@ -27,9 +27,14 @@ class Condition:
     name: str
     space: Literal["joint", "pose"]
     rate: float | None = None  # device rate [Hz]; None = --rate-in
-    stamps: Literal["sender", "arrival"] = (
-        "sender"  # "sender": the device's sample time; "arrival": the reader's clock on receipt
+    stamps: Literal["sender", "arrival", "device"] = (
+        # "sender": the device's sample time; "arrival": the reader's clock on receipt; "device": the
+        # device's own clock mapped by the clock handshake over the same link (``clock.py``, the WebXR source)
+        "sender"
     )
+    # "newest": messages released together reach the reader as one (LeRobot's phone keeps the newest pose);
+    # "every": every message is read (the WebXR source); needs stamps that tell them apart (not "arrival")
+    reader: Literal["newest", "every"] = "newest"
     noise_mrad: float = 0.0  # joint: Gaussian, per joint
     noise_mm: float = 0.0  # pose: Gaussian, per position axis
     noise_deg: float = 0.0  # pose: Gaussian rotation vector, per axis
@@ -57,7 +62,7 @@ CLEAN = Condition("clean", "joint")
 class Network(TypedDict):
     """The network fields of a :class:`Condition`, shared by presets that use the same link."""
 
-    stamps: Literal["sender", "arrival"]
+    stamps: Literal["sender", "arrival", "device"]
     delay_s: float
     jitter: Jitter
     loss: float
@@ -128,8 +133,15 @@ def _check(c: Condition) -> None:
         value = getattr(c, key)
         if not (math.isfinite(value) and value >= 0):
             raise ConditionError(f"--{key.replace('_', '-')} must be a number >= 0, got {value!r}")
-    if c.stamps not in ("sender", "arrival"):
-        raise ConditionError(f"--stamps {c.stamps!r}: choose sender or arrival")
+    if c.stamps not in ("sender", "arrival", "device"):
+        raise ConditionError(f"--stamps {c.stamps!r}: choose sender, arrival or device")
+    if c.reader not in ("newest", "every"):
+        raise ConditionError(f"reader {c.reader!r}: choose newest or every")
+    if c.reader == "every" and c.stamps == "arrival":
+        raise ConditionError(
+            "reader 'every' with arrival stamps gives messages released together one stamp; "
+            "use reader 'newest' or stamps 'device'"
+        )
     if c.transport not in ("tcp", "udp"):
         raise ConditionError(f"transport {c.transport!r}: choose tcp or udp")
     if not 0.0 <= c.loss < 1.0 or not c.loss_burst >= 1.0:

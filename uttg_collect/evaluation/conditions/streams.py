@@ -27,6 +27,7 @@ class Timing:
     stamps: np.ndarray  # (K,)
     arrivals: np.ndarray  # (K,)
     kept: np.ndarray  # (K,) bool
+    offset_error: np.ndarray | None = None  # (K,) device stamps: estimated minus true clock offset [s]
 
 
 def device_times(t0: float, t_end: float, rate: float) -> np.ndarray:
@@ -42,8 +43,14 @@ def timing(cond: Condition, tau: np.ndarray, rng: np.random.Generator) -> Timing
     lost = gilbert_elliott(n, cond.loss, cond.loss_burst, rng)
     got = deliver(tau, delays, lost, cond.transport, cond.retransmit_s)
     arrivals = np.maximum(got.arrivals, sender)  # nothing is read before it is stamped
+    kept = got.kept if cond.reader == "newest" else np.ones(n, dtype=bool)
+    if cond.stamps == "device":
+        from uttg_collect.evaluation.conditions.clock import device_stamps
+
+        dev = device_stamps(cond, sender, arrivals, rng)
+        return Timing(tau, dev.stamps, arrivals, kept & dev.synced, dev.offset_error)
     stamps = sender if cond.stamps == "sender" else arrivals
-    return Timing(tau, stamps, arrivals, got.kept)  # kept arrivals strictly increase (``deliver``)
+    return Timing(tau, stamps, arrivals, kept)  # kept arrivals strictly increase (``deliver``)
 
 
 def joint_condition_inputs(
@@ -111,6 +118,7 @@ def pose_condition_inputs(robot, pose_episodes: list, cond: Condition, rate: flo
     from uttg_collect.kinematics.pose_stream import solve_pose_stream
 
     references, inputs, truths, pos, rot, ms, invalid, sent, got = [], {}, {}, [], [], [], 0, 0, 0
+    clock_errors: list[np.ndarray] = []
     for ep in pose_episodes:
         rng = np.random.default_rng([cond.seed, ep.index])
         native_dt = float(np.median(np.diff(ep.times)))
@@ -121,6 +129,8 @@ def pose_condition_inputs(robot, pose_episodes: list, cond: Condition, rate: flo
         grip = None if ep.gripper is None else np.column_stack([np.interp(tau, ep.times, g) for g in ep.gripper.T])
         tm = timing(cond, tau, rng)
         k = tm.kept
+        if tm.offset_error is not None:
+            clock_errors.append(np.abs(tm.offset_error[k]))
         sol = solve_pose_stream(
             PoseIK(robot, dt=1.0 / rate), tm.stamps[k], poses[k], None if grip is None else grip[k], robot.home_action
         )
@@ -138,4 +148,8 @@ def pose_condition_inputs(robot, pose_episodes: list, cond: Condition, rate: flo
         "ik_invalid_poses": invalid,
         "inputs_delivered": got / max(sent, 1),
     }
+    if clock_errors:
+        err = np.concatenate(clock_errors)
+        summary["clock_offset_err_ms_p50"] = float(1e3 * np.median(err))
+        summary["clock_offset_err_ms_max"] = float(1e3 * err.max())
     return references, inputs, truths, summary
