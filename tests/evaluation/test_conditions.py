@@ -35,7 +35,9 @@ def test_every_preset_resolves_and_clean_is_the_original_path():
         ("clean", {"noise_deg": 1.0}, "choose a pose condition"),
         ("phone-wifi", {"noise_mrad": 2.0}, "choose a joint condition"),
         ("phone-wifi", {"loss": 0.9, "loss_burst": 1.0}, "longer bursts"),
-        ("vr-wifi", {"stamps": "device"}, "sender or arrival"),
+        ("vr-wifi", {"stamps": "ntp"}, "sender, arrival or device"),
+        ("phone-wifi", {"reader": "every"}, "reader 'every' with arrival stamps"),
+        ("phone-wifi", {"stamps": "device", "reader": "all"}, "newest or every"),
     ],
 )
 def test_bad_conditions_say_what_to_do(name, overrides, message):
@@ -129,3 +131,43 @@ def test_a_retransmission_stalls_the_stream_then_the_newest_sample_gets_through(
     assert tm.kept[merged[-1]] and not tm.kept[merged[:-1]].any()  # one message: the newest of the group
     assert stall == pytest.approx(tau[first] + 0.005 + cond.retransmit_s)
     assert np.all(np.diff(tm.stamps[tm.kept]) > 0)
+
+
+def _wifi_timing(name: str, seed: int = 0, **overrides):
+    from uttg_collect.evaluation.conditions.streams import device_times, timing
+
+    cond = resolve_condition(name, seed=seed, **overrides)
+    tau = device_times(0.0, 60.0, cond.rate or 30.0)
+    return cond, tau, timing(cond, tau, np.random.default_rng(seed))
+
+
+def test_device_stamps_undo_the_wifi_delay_that_arrival_stamps_carry():
+    _, tau, arrival = _wifi_timing("vr-wifi", stamps="arrival")
+    _, _, device = _wifi_timing("vr-wifi", stamps="device", reader="every")
+    k = arrival.kept
+    assert np.median(arrival.stamps[k] - tau[k]) > 0.005  # the link's ~7 ms median delay, in every stamp
+    assert device.offset_error is not None and device.kept.all()  # every message read, all synced
+    assert np.abs(device.offset_error).max() < 0.002  # the 2 ms, from the ping/pong exchanges only
+    error = device.stamps - tau
+    assert np.percentile(np.abs(error), 99) < 0.002
+    assert np.all(device.stamps <= device.arrivals) and np.all(np.diff(device.stamps) > 0)
+
+
+def test_device_stamps_do_not_depend_on_the_true_offset(monkeypatch):
+    from uttg_collect.evaluation.conditions import clock
+
+    _, _, a = _wifi_timing("phone-wifi", seed=4, stamps="device")
+    monkeypatch.setattr(clock, "TRUE_OFFSET_S", -98765.4321)  # the estimator must find whatever it is
+    _, _, b = _wifi_timing("phone-wifi", seed=4, stamps="device")
+    assert np.array_equal(a.kept, b.kept)
+    np.testing.assert_allclose(a.stamps[a.kept], b.stamps[b.kept], atol=1e-8)
+
+
+def test_poses_before_the_first_pong_are_dropped():
+    from uttg_collect.evaluation.conditions.clock import CONNECT_LEAD_S
+
+    _, tau, got = _wifi_timing("phone-wifi", stamps="device", reader="every", delay_s=0.6)
+    first_pong = -CONNECT_LEAD_S + 1.2  # connect, then >= 0.6 s each way
+    assert got.arrivals[0] < first_pong
+    assert not got.kept[got.arrivals < first_pong].any()
+    assert got.kept[got.arrivals > first_pong + 0.5].all()

@@ -205,3 +205,26 @@ def test_an_empty_reading_counts_as_no_pose() -> None:
     mapper = PhoneMapper(PhoneOS.IOS)
     mapper.start(HOME_TCP, np.ones(2))
     assert mapper.map({}, 0.0) == "no_pose"  # LeRobot's get_action() before calibration
+
+
+def test_uttg_record_flags_build_the_phone_source() -> None:
+    from uttg_collect.cli.record import parse_config
+
+    config = parse_config(
+        [
+            "--source.type",
+            "leader",
+            "--source.teleop.type",
+            "phone",
+            "--source.teleop.phone_os",
+            "android",
+            "--source.phone.arm",
+            "left",
+            "--source.phone.scale",
+            "0.5",
+        ]  # fmt: skip
+    )
+    source = build_source(config.source, "aloha")
+    assert isinstance(source, PhoneSource) and source.kind == "poses"
+    assert (source.phone.arm, source.phone.scale) == ("left", 0.5)
+    assert source.describe()["stamps"] == "arrival"
