@@ -1,9 +1,10 @@
-"""LeRobot plugin: ``--teleop.type=uttg`` and the simulated robots ``uttg_sim_aloha`` / ``uttg_sim_franka``.
+"""LeRobot plugin: ``--teleop.type=uttg``, the simulated robots ``uttg_sim_aloha`` / ``uttg_sim_franka``, and
+``--robot.type=uttg_servo`` (UTTG in front of any LeRobot robot, :mod:`.servo`).
 
 Discovery: LeRobot's CLIs import every installed distribution named ``lerobot_teleoperator_*``; this
 project's distribution is ``lerobot_teleoperator_uttg``, whose shim module of that name imports this package.
 Importing it registers the config choices ``uttg`` (teleoperator), ``uttg_sim_aloha`` / ``uttg_sim_franka``
-(robots) and ``uttg_mujoco`` (camera), and re-exports the device classes here, where LeRobot's factory looks
+/ ``uttg_servo`` (robots) and ``uttg_mujoco`` (camera), and re-exports the device classes here, where LeRobot's factory looks
 for ``<ConfigName minus "Config">`` in the config's parent package. It stays cheap: no MuJoCo, PlaCo or GL
 until a robot or teleoperator connects.
 
@@ -15,6 +16,7 @@ from uttg_collect.lerobot_plugin.config_uttg_mujoco import UttgMujocoCameraConfi
 from uttg_collect.lerobot_plugin.config_uttg_sim_aloha import UttgSimAlohaConfig
 from uttg_collect.lerobot_plugin.config_uttg_sim_franka import UttgSimFrankaConfig
 from uttg_collect.lerobot_plugin.registry import SIM_ROBOTS, SceneSnapshot, SimLink, SimRobotRegistry
+from uttg_collect.lerobot_plugin.servo import UttgServo, UttgServoConfig
 from uttg_collect.lerobot_plugin.uttg import Uttg
 from uttg_collect.lerobot_plugin.uttg_sim_aloha import UttgSimAloha
 from uttg_collect.lerobot_plugin.uttg_sim_franka import UttgSimFranka
@@ -27,6 +29,8 @@ __all__ = [
     "Uttg",
     "UttgConfig",
     "UttgMujocoCameraConfig",
+    "UttgServo",
+    "UttgServoConfig",
     "UttgSimAloha",
     "UttgSimAlohaConfig",
     "UttgSimFranka",
