@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from uttg_collect.lerobot_plugin.servo.action_source import ActionSource
+from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
 from uttg_collect.lerobot_plugin.servo.sim_inner import SimInner
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
 from uttg_collect.pipeline.episode_log import InputCounts
@@ -88,6 +89,7 @@ class ServoHost:
         assert isinstance(driver, WallClockDriver)
         self.driver = driver
         self.sim = SimInner.of(inner)
+        self.images = ImageSlots.for_features(dict(inner.observation_features))
         self.counts = InputCounts()
         self.error: str | None = None
         self.writes = 0
@@ -95,6 +97,7 @@ class ServoHost:
         self.lateness = np.zeros(STATS_TICKS)
         self.write_s = np.zeros(STATS_TICKS)
         self._exit = contextlib.ExitStack()
+        self._reads = BusReads()
 
     # ------------------------------------------------------------------ start
     def measured(self) -> np.ndarray | None:
@@ -127,6 +130,16 @@ class ServoHost:
 
     # ------------------------------------------------------------------ servo thread
     def on_tick(self, k: int, t: float, q: np.ndarray | None, late: float) -> bool:
+        try:
+            return self._write(t, q)
+        finally:
+            self._reads.serve(self._read)  # in the bus's idle time after this tick's write
+
+    def _read(self) -> dict[str, Any]:
+        with self.bus:
+            return self.inner.get_observation()
+
+    def _write(self, t: float, q: np.ndarray | None) -> bool:
         if q is None:
             return False
         action = dict(zip(self.spec.keys, (q * self.scales).tolist(), strict=True))
@@ -162,8 +175,10 @@ class ServoHost:
 
     # ------------------------------------------------------------------ parent's requests
     def observation(self) -> dict[str, Any]:
-        with self.bus:
-            return self.inner.get_observation()
+        """The inner robot's observation, read by the servo thread right after a write (so a read never
+        delays a write), or here when the servo has stopped; its images in their shared segments."""
+        running = lambda: self.driver.running and self.error is None  # noqa: E731
+        return self.images.pack(self._reads.read(self._read, running))
 
     def announce(self, episode: int) -> None:
         """LeRobot announced episode ``episode`` in the parent: replay the announcement here, where the inner
@@ -209,8 +224,49 @@ class ServoHost:
                     if self.sim is not None:
                         self.sim.log_outcome("at disconnect")
                     self.inner.disconnect()
+                self.images.close()
         logger.info("uttg_servo closed after %d writes: %s", self.writes, summary)
         return summary
+
+
+class BusReads:
+    """Observation reads handed to the servo thread, which does them after its write (see ``observation``)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._pending: tuple[threading.Event, list[Any]] | None = None
+
+    def _claim(self, request: tuple[threading.Event, list[Any]] | None = None) -> bool:
+        with self._lock:
+            if self._pending is None or (request is not None and self._pending is not request):
+                return False
+            self._pending = None
+            return True
+
+    def serve(self, read: Callable[[], Any]) -> None:
+        """Servo thread: do the pending read, if any."""
+        request = self._pending
+        if request is not None and self._claim(request):
+            done, box = request
+            try:
+                box.append(("ok", read()))
+            except Exception as err:  # noqa: BLE001 - raised in the requesting thread
+                box.append(("error", err))
+            done.set()
+
+    def read(self, read: Callable[[], Any], running: Callable[[], bool]) -> Any:
+        """Requesting thread: the servo thread's read, or our own once the servo is not running."""
+        request: tuple[threading.Event, list[Any]] = (threading.Event(), [])
+        with self._lock:
+            self._pending = request
+        done, box = request
+        while not done.wait(0.05):
+            if not running() and self._claim(request):
+                return read()
+        status, value = box[0]
+        if status == "error":
+            raise value
+        return value
 
 
 def _answer(conn: Any, fn: Callable[[], Any]) -> None:
@@ -275,5 +331,7 @@ def host_main(conn: Any, spec: HostSpec, failed: Any) -> None:
             inner.disconnect()
         conn.send(("error", f"cannot start the servo: {type(err).__name__}: {err}"))
         return
-    conn.send(("ready", {"epoch": host.driver.clock.epoch, "start_s": time.monotonic() - t0}))
+    conn.send(
+        ("ready", {"epoch": host.driver.clock.epoch, "start_s": time.monotonic() - t0, "images": host.images.layout})
+    )
     serve(conn, host)

@@ -17,6 +17,7 @@ import numpy as np
 
 from uttg_collect.lerobot_plugin.errors import UttgPluginError
 from uttg_collect.lerobot_plugin.servo.host import HostSpec, host_main
+from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
 
 
 class ServoError(UttgPluginError):
@@ -45,6 +46,7 @@ class ServoProcess:
             raise ServoError(f"uttg_servo: {info}")
         self.epoch: float = info["epoch"]
         self.start_s: float = info["start_s"]
+        self.images = ImageSlots(info["images"])
 
     def _receive(self, timeout: float, what: str) -> tuple[str, Any]:
         deadline = time.monotonic() + timeout
@@ -77,6 +79,8 @@ class ServoProcess:
             except (BrokenPipeError, OSError) as err:
                 raise ServoError(f"uttg_servo: the servo process is gone ({err})") from err
             status, value = self._receive(timeout, kind)
+            if status == "ok" and kind == "obs":
+                value = self.images.unpack(value)  # before the next request may overwrite the segments
         if status == "error":
             raise ServoError(f"uttg_servo: {kind} failed in the servo process: {value}")
         return value
@@ -95,6 +99,8 @@ class ServoProcess:
             self._proc.join(10.0)
             self._kill()
             self._conn.close()
+            if hasattr(self, "images"):
+                self.images.close()
 
     def _kill(self) -> None:
         if self._proc.is_alive():
