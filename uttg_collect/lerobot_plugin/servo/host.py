@@ -32,6 +32,7 @@ import numpy as np
 
 from uttg_collect.lerobot_plugin.servo.action_source import ActionSource
 from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
+from uttg_collect.lerobot_plugin.servo.priority import make_current_thread_realtime
 from uttg_collect.lerobot_plugin.servo.sim_inner import SimInner
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
 from uttg_collect.pipeline.episode_log import InputCounts
@@ -98,6 +99,7 @@ class ServoHost:
         self.write_s = np.zeros(STATS_TICKS)
         self._exit = contextlib.ExitStack()
         self._reads = BusReads()
+        self.realtime: bool | None = None  # the servo thread's scheduling, set on its first tick
 
     # ------------------------------------------------------------------ start
     def measured(self) -> np.ndarray | None:
@@ -130,6 +132,8 @@ class ServoHost:
 
     # ------------------------------------------------------------------ servo thread
     def on_tick(self, k: int, t: float, q: np.ndarray | None, late: float) -> bool:
+        if self.realtime is None:
+            self.realtime = make_current_thread_realtime()
         try:
             return self._write(t, q)
         finally:
@@ -204,6 +208,7 @@ class ServoHost:
             "counters": self.driver.pipeline.counters(),
             "inputs": dict(self.counts.status),
             "error": self.error,
+            "realtime": self.realtime,
             "epoch": self.driver.clock.epoch,
         }
 
