@@ -41,8 +41,8 @@ import numpy as np
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' fake serial-bus robot
 
-from lerobot.teleoperators.config import TeleoperatorConfig  # noqa: E402
-from lerobot.teleoperators.teleoperator import Teleoperator  # noqa: E402
+from lerobot.teleoperators.config import TeleoperatorConfig
+from lerobot.teleoperators.teleoperator import Teleoperator
 
 SKIP_S = 2.0
 #: ACT-like artefacts of the policy's actions: each chunk's own offset, and per-action jitter [rad, 1 sigma]
