@@ -34,6 +34,7 @@ from uttg_collect.lerobot_plugin.servo.action_source import ActionSource
 from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
 from uttg_collect.lerobot_plugin.servo.priority import make_current_thread_realtime
 from uttg_collect.lerobot_plugin.servo.sim_inner import SimInner
+from uttg_collect.lerobot_plugin.servo.watchdog_brake import WatchdogBrake
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
 from uttg_collect.pipeline.episode_log import InputCounts
 from uttg_collect.pipeline.planner import PlannerSpec
@@ -90,6 +91,7 @@ class ServoHost:
         assert isinstance(driver, WallClockDriver)
         self.driver = driver
         self.sim = SimInner.of(inner)
+        self.brake = WatchdogBrake(spec.planner.limits, spec.robot_limits.lower, spec.robot_limits.upper)
         self.images = ImageSlots.for_features(dict(inner.observation_features))
         self.counts = InputCounts()
         self.error: str | None = None
@@ -146,6 +148,10 @@ class ServoHost:
     def _write(self, t: float, q: np.ndarray | None) -> bool:
         if q is None:
             return False
+        pipeline = self.driver.pipeline
+        q, restart = self.brake.update(t, q, pipeline.output.guard.state, pipeline.watchdog.stalled(t))
+        if restart is not None:
+            self.driver.start_episode(t + self.driver.dt, restart, self.counts, None)
         action = dict(zip(self.spec.keys, (q * self.scales).tolist(), strict=True))
         clock = self.driver.clock
         with self.bus:
@@ -209,6 +215,7 @@ class ServoHost:
             "inputs": dict(self.counts.status),
             "error": self.error,
             "realtime": self.realtime,
+            "watchdog_stops": self.brake.stops,
             "epoch": self.driver.clock.epoch,
         }
 
