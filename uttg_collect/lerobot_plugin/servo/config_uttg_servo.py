@@ -37,6 +37,8 @@ class UttgServoConfig(RobotConfig):
     units: str = "si"
     #: nominal rate of send_action (LeRobot's loop: --fps / --dataset.fps, or the policy's) [Hz]
     rate_in: float = 30.0
+    #: run the servo thread at real-time priority (SCHED_FIFO) where the OS allows it (see docs/servo.md)
+    realtime: bool = True
     #: connect() fails when the servo process is not ready within this time (it imports and plans) [s]
     start_timeout_s: float = 120.0
 

@@ -42,7 +42,9 @@ from uttg_collect.trajectory.limits import JointLimits
 
 logger = logging.getLogger(__name__)
 
-#: a servo this many ticks late skips to the current tick (the robot only takes the newest command)
+#: a servo this many ticks late skips to the current tick (a robot only takes the newest command); a uttg
+#: sim robot instead runs every tick (each write is 1/rate_out simulated seconds, and its camera renders
+#: hold the servo for a few ms)
 MAX_LAG_TICKS = 5
 #: lateness of this many most recent writes is kept for ``stats`` (10 min at 200 Hz)
 STATS_TICKS = 120_000
@@ -61,7 +63,7 @@ class HostSpec:
     scales: tuple[float, ...]
     watchdog_s: float
     calibrate: bool = True
-    log_level: int = logging.INFO
+    realtime: bool = True
 
 
 class ServoHost:
@@ -77,6 +79,7 @@ class ServoHost:
         self.bus = threading.Lock()
         self.scales = np.asarray(spec.scales, dtype=float)
         self.source = ActionSource(spec.planner.rate_in)
+        self.sim = SimInner.of(inner)
         driver = make_driver(
             WallClock(),
             self.source,
@@ -86,11 +89,10 @@ class ServoHost:
             spec.robot_limits,
             spec.planner.rate_out,
             spec.watchdog_s,
-            max_lag_ticks=MAX_LAG_TICKS,
+            max_lag_ticks=None if self.sim is not None else MAX_LAG_TICKS,
         )
         assert isinstance(driver, WallClockDriver)
         self.driver = driver
-        self.sim = SimInner.of(inner)
         self.brake = WatchdogBrake(spec.planner.limits, spec.robot_limits.lower, spec.robot_limits.upper)
         self.images = ImageSlots.for_features(dict(inner.observation_features))
         self.counts = InputCounts()
@@ -101,6 +103,8 @@ class ServoHost:
         self.write_s = np.zeros(STATS_TICKS)
         self._exit = contextlib.ExitStack()
         self._reads = BusReads()
+        self._announced = False
+        self.totals: dict[str, int] = {}
         self.realtime: bool | None = None  # the servo thread's scheduling, set on its first tick
 
     # ------------------------------------------------------------------ start
@@ -135,7 +139,7 @@ class ServoHost:
     # ------------------------------------------------------------------ servo thread
     def on_tick(self, k: int, t: float, q: np.ndarray | None, late: float) -> bool:
         if self.realtime is None:
-            self.realtime = make_current_thread_realtime()
+            self.realtime = self.spec.realtime and make_current_thread_realtime()
         try:
             return self._write(t, q)
         finally:
@@ -151,13 +155,14 @@ class ServoHost:
         pipeline = self.driver.pipeline
         q, restart = self.brake.update(t, q, pipeline.output.guard.state, pipeline.watchdog.stalled(t))
         if restart is not None:
-            self.driver.start_episode(t + self.driver.dt, restart, self.counts, None)
+            self.restart(t, restart, "actions resumed after a watchdog stop")
         action = dict(zip(self.spec.keys, (q * self.scales).tolist(), strict=True))
         clock = self.driver.clock
         with self.bus:
             if self.sim is not None and self.sim.reset_seen():
                 # the scene was reset (a new lerobot-record episode): start again from where the robot is
-                self.driver.start_episode(t + self.driver.dt, self.sim.measured(), self.counts, None)
+                self.restart(t, self.sim.measured(), "the sim robot's scene was reset")
+                self.brake.cancel()
                 self.skipped_writes += 1
                 return False
             begin = clock.now()
@@ -175,6 +180,19 @@ class ServoHost:
             if why and self.error is None:
                 self.fail(f"the command pipeline failed ({why}); the command comes to rest on its last plan")
         return False
+
+    def restart(self, t: float, q0: np.ndarray, why: str) -> None:
+        """The pipeline starts again at the next tick from ``q0`` at rest (its counters restart: kept here)."""
+        part = self.driver.pipeline.counters()
+        for key, value in part.items():
+            self.totals[key] = self.totals.get(key, 0) + value
+        logger.info("uttg_servo: %s: planning from rest (the part before: %s)", why, part)
+        self.driver.start_episode(t + self.driver.dt, q0, self.counts, None)
+
+    def counters(self) -> dict[str, int]:
+        """The pipeline's counters over the whole session (all restarts)."""
+        part = self.driver.pipeline.counters()
+        return {key: self.totals.get(key, 0) + value for key, value in part.items()}
 
     def fail(self, reason: str) -> None:
         """Logged once; the parent's next ``send_action`` raises with ``reason``."""
@@ -198,8 +216,9 @@ class ServoHost:
         )
         record.msg = f"Recording episode {episode}"
         with self.bus:
-            if self.sim is not None:
+            if self.sim is not None and self._announced:
                 self.sim.log_outcome("ended")
+            self._announced = True
             logging.getLogger().handle(record)
             if self.sim is not None:
                 self.sim.apply_pending()
@@ -211,7 +230,7 @@ class ServoHost:
             "writes": self.writes,
             "lateness_s": self.lateness[order].copy(),
             "write_s": self.write_s[order].copy(),
-            "counters": self.driver.pipeline.counters(),
+            "counters": self.counters(),
             "inputs": dict(self.counts.status),
             "error": self.error,
             "realtime": self.realtime,
@@ -321,7 +340,9 @@ def serve(conn: Any, host: ServoHost) -> None:
 def host_main(conn: Any, spec: HostSpec, failed: Any) -> None:
     """Entry point of the spawned servo process: connect, start, serve; every failure goes to the parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches LeRobot, whose disconnect stops us in order
-    logging.basicConfig(level=spec.log_level, format="%(levelname)s %(asctime)s uttg-servo %(message)s")
+    logging.basicConfig(  # force: an import while unpickling ``spec`` may have configured logging already
+        level=logging.INFO, format="%(levelname)s %(asctime)s uttg-servo %(message)s", force=True
+    )
     from lerobot.robots.utils import make_robot_from_config
 
     t0 = time.monotonic()

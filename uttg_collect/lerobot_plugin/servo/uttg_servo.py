@@ -140,7 +140,7 @@ class UttgServo(Robot):
             scales=tuple(float(s) for s in self._scales),
             watchdog_s=generator.watchdog_s,
             calibrate=calibrate,
-            log_level=logging.getLogger().getEffectiveLevel(),
+            realtime=self.config.realtime,
         )
 
     def connect(self, calibrate: bool = True) -> None:

@@ -74,6 +74,10 @@ class WatchdogBrake:
         )
         return True
 
+    def cancel(self) -> None:
+        """The pipeline starts again from the robot's own position (a scene reset): no stop in progress."""
+        self._trajectory, self._declined = None, False
+
     def at_rest(self, t: float) -> bool:
         return self._trajectory is not None and t - self._t0 >= self._trajectory.duration
 

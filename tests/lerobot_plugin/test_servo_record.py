@@ -1,0 +1,60 @@
+"""``lerobot-record`` (the stock CLI, as a user runs it) with ``uttg_servo`` in front of ``uttg_sim_aloha``.
+
+The scripted operator drives the ``uttg`` teleoperator on the sim robot's clock (its own generator ``zoh``:
+the servo does the smoothing), ``uttg_servo`` writes the generated commands to the sim at 200 Hz on the wall
+clock in its servo process, and the sim resets its scene at each episode that lerobot-record announces.
+The dataset must load, and each episode's task must succeed (the servo process logs each outcome).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from tests.lerobot_plugin.test_record_train import _cli, cli_env  # noqa: F401  (the fixture)
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
+
+
+def test_lerobot_record_through_uttg_servo_writes_a_dataset_whose_episodes_succeed(tmp_path, cli_env):  # noqa: F811
+    root = tmp_path / "servo_demo"
+    log = _cli(
+        "lerobot-record",
+        [
+            "--robot.type=uttg_servo",
+            "--robot.inner.type=uttg_sim_aloha",
+            "--robot.inner.cameras={top: {type: uttg_mujoco, width: 128, height: 96}}",
+            "--robot.generator.mode=fast",
+            "--teleop.type=uttg",
+            "--teleop.source.type=scripted",
+            "--teleop.generator.method=zoh",
+            "--dataset.repo_id=local/servo_demo",
+            f"--dataset.root={root}",
+            "--dataset.num_episodes=2",
+            "--dataset.episode_time_s=18",
+            "--dataset.reset_time_s=0",
+            "--dataset.single_task=transfer the cube",
+            "--dataset.push_to_hub=false",
+            "--play_sounds=false",
+        ],
+        cli_env,
+        tmp_path,
+        timeout=600,
+    )
+    outcomes = dict(re.findall(r"sim episode (\d+) (?:ended|at disconnect): max reward \S+, success (\w+)", log))
+    assert outcomes == {"0": "True", "1": "True"}, log[-3000:]
+    assert "episode 1 starts from scene" in log and "failed a write" not in log
+
+    info = json.loads((root / "meta" / "info.json").read_text())
+    assert info["robot_type"] == "uttg_servo" and info["total_episodes"] == 2 and info["fps"] == 30
+    assert info["features"]["action"]["names"][0] == "left_waist" and info["features"]["action"]["shape"] == [14]
+    assert info["features"]["observation.images.top"]["shape"] == [96, 128, 3]
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    dataset = LeRobotDataset("local/servo_demo", root=root, episodes=[1], video_backend="pyav")
+    frame = dataset[len(dataset) - 1]
+    assert frame["action"].shape == (14,) and frame["observation.images.top"].shape == (3, 96, 128)
+    assert len(dataset) > 18 * 30 * 0.5  # frames were recorded all along the episode
