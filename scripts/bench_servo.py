@@ -1,8 +1,8 @@
 """``uttg_servo`` under LeRobot's loop: servo send lateness, and UTTG vs LeRobot's ``ActionInterpolator`` on
 policy-rate (ACT-like, chunked) actions, side by side in one run.
 
-    uv run python scripts/bench_servo.py [--seconds 60] [--rate-out 210] [--rate-in 30] [--mode smooth]
-                                         [--camera 480x640] [--json out.json]
+    uv run python scripts/bench_servo.py [--seconds 60] [--rate-out 210] [--rate-in 30] [--method SPEC | --mode M]
+                                         [--camera 480x640] [--no-realtime] [--json out.json]
 
 - LeRobot's own loop: ``lerobot-teleoperate``'s ``teleop_loop`` at ``--rate-in`` (30 fps): every iteration
   ``robot.get_observation()`` (the camera's 640x480 frame included), ``get_action()``, ``robot.send_action()``.
@@ -161,6 +161,7 @@ def main() -> int:
     )
     parser.add_argument("--chunk", type=int, default=15, help="actions per policy chunk")
     parser.add_argument("--camera", default="480x640", help="HxW of the robot's camera, or 'none'")
+    parser.add_argument("--no-realtime", action="store_true", help="--robot.realtime=false (normal priority)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
@@ -186,6 +187,7 @@ def main() -> int:
             robot_model="franka",
             generator=generator,
             rate_in=args.rate_in,
+            realtime=not args.no_realtime,
             calibration_dir=tmp,
         )
     )
@@ -239,6 +241,7 @@ def main() -> int:
             "max": float(lateness_ms.max()),
         },
         "counters": stats["counters"],
+        "realtime": stats["realtime"],
     }
     report["uttg_servo"] = stream_metrics(w_t, w_q[:, arm], ref_t, ref_q[:, arm], dt)
     multiplier = args.rate_out / args.rate_in

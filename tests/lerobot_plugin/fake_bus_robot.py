@@ -134,9 +134,7 @@ class FakeBusRobot(Robot):
             obs: dict[str, Any] = dict(zip(self.keys, self._present.tolist(), strict=True))
         if self.config.camera_size:
             frame = self._frame
-            obs["cam"] = (
-                frame.copy() if frame is not None else np.zeros((*self.config.camera_size, 3), dtype=np.uint8)
-            )
+            obs["cam"] = frame.copy() if frame is not None else np.zeros((*self.config.camera_size, 3), dtype=np.uint8)
         return obs
 
     def disconnect(self) -> None:

@@ -89,9 +89,7 @@ def test_a_sim_inner_robot_steps_once_per_servo_tick():
 
 
 def _limits(n: int = 2, lower: float = -1.0, upper: float = 1.0) -> JointLimits:
-    return JointLimits(
-        np.full(n, lower), np.full(n, upper), np.full(n, 2.0), np.full(n, 10.0), np.full(n, 200.0)
-    )
+    return JointLimits(np.full(n, lower), np.full(n, upper), np.full(n, 2.0), np.full(n, 10.0), np.full(n, 200.0))
 
 
 def test_the_watchdog_stop_is_within_the_limits_joined_c2_and_holds():

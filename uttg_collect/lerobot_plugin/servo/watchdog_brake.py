@@ -1,8 +1,8 @@
 """The servo's watchdog: when ``send_action`` stops, stop the robot as fast as the limits allow, and hold.
 
 Why not just let the plan run out: the generator ends every plan at rest, but after the last action a plan
-may still travel for a while (the predictor extrapolates the last motion: measured 0.76 s to rest after a
-0.5 Hz sine stopped). A policy or teleoperator that stopped sending is not asking for that motion. So once
+may still travel for a while (measured: 0.76 s to rest after the last action of a 0.5 Hz sine, mode fast).
+A policy or teleoperator that stopped sending is not asking for that motion. So once
 the pipeline's watchdog reports a stall (no accepted action for ``watchdog_s``), the servo sends a
 time-optimal jerk-limited stop (Ruckig, velocity interface, target velocity 0) from the state last sent,
 joined with equal position, velocity and acceleration, then holds the rest position. A stop whose path
