@@ -252,11 +252,11 @@ def main() -> int:
         report["action_interpolator"] = base
         report["ratios"] = {"mav": ours["mav"] / base["mav"], "jerk_rms": ours["jerk_rms"] / base["jerk_rms"]}
         report["targets"] = {
-            "mav<=0.5x": report["ratios"]["mav"] <= 0.5,
-            "jerk<=0.1x": report["ratios"]["jerk_rms"] <= 0.1,
-            "latency<=interp+10ms": ours["latency_ms"] <= base["latency_ms"] + 10.0,
+            "mav<=0.5x": bool(report["ratios"]["mav"] <= 0.5),
+            "jerk<=0.1x": bool(report["ratios"]["jerk_rms"] <= 0.1),
+            "latency<=interp+10ms": bool(ours["latency_ms"] <= base["latency_ms"] + 10.0),
         }
-    report.setdefault("targets", {})["lateness_p99<=1ms"] = report["lateness_ms"]["p99"] <= 1.0
+    report.setdefault("targets", {})["lateness_p99<=1ms"] = bool(report["lateness_ms"]["p99"] <= 1.0)
     print(json.dumps(report, indent=2, default=float))
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float))

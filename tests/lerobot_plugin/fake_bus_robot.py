@@ -75,6 +75,8 @@ class FakeBusRobot(Robot):
         """Nothing to configure."""
 
     def connect(self, calibrate: bool = True) -> None:
+        import cv2  # noqa: F401  (here, as LeRobot's OpenCVCamera imports it, not first in the reader thread)
+
         self._connected = True
         self.t_connect = self._t_motor = time.perf_counter()
         if self.config.camera_size:

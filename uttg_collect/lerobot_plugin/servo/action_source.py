@@ -7,10 +7,12 @@ follower see when the operator or the policy issued it, not when the pipe delive
 
 from __future__ import annotations
 
+import threading
+from collections import deque
+
 import numpy as np
 
 from uttg_collect.sources.base import Sample, Source
-from uttg_collect.sources.inbox import SampleInbox
 
 
 class ActionSource(Source):
@@ -21,7 +23,8 @@ class ActionSource(Source):
     def __init__(self, rate_in: float) -> None:
         super().__init__()
         self._rate_in = float(rate_in)
-        self._inbox = SampleInbox(maxlen=1024)
+        self._pending: deque[tuple[float, np.ndarray]] = deque(maxlen=1024)
+        self._arrived = threading.Event()
         self._seq = 0
 
     @property
@@ -30,12 +33,21 @@ class ActionSource(Source):
 
     def put(self, t: float, q: np.ndarray) -> None:
         """An action sent at pipeline time ``t`` (SI units, model order)."""
-        self._seq += 1
-        if self._inbox.put(Sample(t=t, t_arrival=t, q=np.asarray(q, dtype=float), seq=self._seq)):
+        if len(self._pending) == self._pending.maxlen:
             self.count("dropped_full")
+        self._pending.append((t, np.asarray(q, dtype=float)))
+        self._arrived.set()
 
     def poll(self, now: float) -> list[Sample]:
-        return self._inbox.drain()
+        """What arrived; stamped when it was sent, and never later than ``now`` (an action put while the
+        input thread was between reading the clock and polling is not from the future)."""
+        samples = []
+        while self._pending:
+            t, q = self._pending.popleft()
+            self._seq += 1
+            samples.append(Sample(t=t, t_arrival=min(t, now), q=q, seq=self._seq))
+        return samples
 
     def wait(self, timeout: float) -> None:
-        self._inbox.wait(timeout)
+        self._arrived.wait(timeout)
+        self._arrived.clear()

@@ -346,23 +346,31 @@ def host_main(conn: Any, spec: HostSpec, failed: Any) -> None:
     from lerobot.robots.utils import make_robot_from_config
 
     t0 = time.monotonic()
+    host: ServoHost | None = None
+    connected = False
     try:
         inner = make_robot_from_config(spec.inner)
-        inner.connect(calibrate=spec.calibrate)
-    except Exception as err:  # noqa: BLE001 - reported to the parent's connect()
-        conn.send(("error", f"cannot connect the inner robot {spec.inner.type}: {type(err).__name__}: {err}"))
-        return
-    host: ServoHost | None = None
-    try:
+        # the planner's process first: spawned before the robot's own threads start (a camera thread importing
+        # cv2 changes sys.path for a moment, and a child spawned then cannot import the standard library)
         host = ServoHost(spec, inner, failed)
+        try:
+            inner.connect(calibrate=spec.calibrate)
+        except EOFError as err:
+            raise EOFError(
+                f"{err} (it asked for input: calibrate it first with lerobot-calibrate --robot.type={spec.inner.type})"
+            ) from err
+        connected = True
         host.start()
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:  # noqa: BLE001 - reported to the parent's connect()
         with contextlib.suppress(Exception):
             if host is not None:
                 host.driver.stop()
                 host.driver.planner.close()
-            inner.disconnect()
-        conn.send(("error", f"cannot start the servo: {type(err).__name__}: {err}"))
+                host.images.close()
+            if connected:
+                inner.disconnect()
+        what = "start the servo" if connected else f"connect the inner robot {spec.inner.type}"
+        conn.send(("error", f"cannot {what}: {type(err).__name__}: {err}"))
         return
     conn.send(
         ("ready", {"epoch": host.driver.clock.epoch, "start_s": time.monotonic() - t0, "images": host.images.layout})
