@@ -28,7 +28,7 @@ def test_lerobot_scan_registers_the_plugin_without_heavy_imports():
     found = json.loads(out.stdout.strip().splitlines()[-1])
     assert "lerobot_teleoperator_uttg" in found["dists"]  # underscores kept: LeRobot matches the prefix
     assert found["teleops"] == ["uttg"]
-    assert found["robots"] == ["uttg_sim_aloha", "uttg_sim_franka"]
+    assert found["robots"] == ["uttg_servo", "uttg_sim_aloha", "uttg_sim_franka"]
     assert found["cameras"] == ["uttg_mujoco"]
     assert found["heavy"] == []
 

@@ -160,3 +160,14 @@ def test_observation_reads_are_done_by_the_servo_thread_or_by_the_caller_once_it
     running.clear()
     assert reads.read(lambda: {"x": 2.0}, running.is_set) == {"x": 2.0}
     assert readers == ["servo"]
+
+
+def test_lerobots_factory_finds_the_servo(tmp_path):
+    from lerobot.robots import make_robot_from_config
+
+    robot = make_robot_from_config(
+        UttgServoConfig(
+            inner=FakeBusRobotConfig(calibration_dir=tmp_path), robot_model="franka", calibration_dir=tmp_path
+        )
+    )
+    assert isinstance(robot, UttgServo) and robot.robot_type == "uttg_servo" and not robot.is_connected

@@ -11,13 +11,15 @@ from __future__ import annotations
 import multiprocessing as mp
 import threading
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uttg_collect.lerobot_plugin.errors import UttgPluginError
-from uttg_collect.lerobot_plugin.servo.host import HostSpec, host_main
 from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
+
+if TYPE_CHECKING:  # the host loads the pipeline (and PlaCo through it): not when LeRobot scans the plugin
+    from uttg_collect.lerobot_plugin.servo.host import HostSpec
 
 
 class ServoError(UttgPluginError):
@@ -28,6 +30,8 @@ class ServoProcess:
     """The spawned servo process (see module docstring); ``close`` stops it."""
 
     def __init__(self, spec: HostSpec, start_timeout_s: float) -> None:
+        from uttg_collect.lerobot_plugin.servo.host import host_main
+
         ctx = mp.get_context("spawn")  # never fork a process that holds GL contexts, threads, open buses
         self._conn, child = ctx.Pipe()
         self.failed = ctx.Event()
