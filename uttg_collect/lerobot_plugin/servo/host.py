@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 import signal
 import threading
 import time
@@ -32,7 +33,7 @@ import numpy as np
 
 from uttg_collect.lerobot_plugin.servo.action_source import ActionSource
 from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
-from uttg_collect.lerobot_plugin.servo.priority import make_current_thread_realtime
+from uttg_collect.lerobot_plugin.servo.priority import PLANNER_PRIORITY, make_current_thread_realtime
 from uttg_collect.lerobot_plugin.servo.sim_inner import SimInner
 from uttg_collect.lerobot_plugin.servo.watchdog_brake import WatchdogBrake
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
@@ -140,6 +141,9 @@ class ServoHost:
     def on_tick(self, k: int, t: float, q: np.ndarray | None, late: float) -> bool:
         if self.realtime is None:
             self.realtime = self.spec.realtime and make_current_thread_realtime()
+            pid = self.driver.planner.pid
+            if self.realtime and pid is not None and os.environ.get("UTTG_PLANNER_RT", "1") == "1":
+                make_current_thread_realtime(PLANNER_PRIORITY, pid)
         try:
             return self._write(t, q)
         finally:

@@ -19,16 +19,20 @@ logger = logging.getLogger(__name__)
 
 #: SCHED_FIFO priority of the servo thread (1..99; ros2_control's default is 50)
 SERVO_PRIORITY = 50
+#: and of the planner process's main thread, below the servo: it computes each tick 20 ms ahead, and under
+#: the normal policy it fell behind on 3-35 % of the ticks on the busy 2-core VM
+PLANNER_PRIORITY = 40
 
 
-def make_current_thread_realtime(priority: int = SERVO_PRIORITY) -> bool:
-    """``SCHED_FIFO`` at ``priority`` for the calling thread; False (logged) when the OS refuses."""
+def make_current_thread_realtime(priority: int = SERVO_PRIORITY, tid: int | None = None) -> bool:
+    """``SCHED_FIFO`` at ``priority`` for the calling thread (or thread/process ``tid``); False (logged) when
+    the OS refuses."""
     policy = getattr(os, "SCHED_FIFO", None)
     if policy is None:
         logger.info("uttg_servo: no real-time scheduling on this OS; the servo runs at normal priority")
         return False
     try:
-        os.sched_setscheduler(threading.get_native_id(), policy, os.sched_param(priority))
+        os.sched_setscheduler(threading.get_native_id() if tid is None else tid, policy, os.sched_param(priority))
     except OSError as err:
         logger.info(
             "uttg_servo: real-time priority refused (%s); the servo runs at normal priority. Grant it with "
@@ -36,5 +40,9 @@ def make_current_thread_realtime(priority: int = SERVO_PRIORITY) -> bool:
             err,
         )
         return False
-    logger.info("uttg_servo: servo thread at real-time priority (SCHED_FIFO %d)", priority)
+    logger.info(
+        "uttg_servo: %s at real-time priority (SCHED_FIFO %d)",
+        "servo thread" if tid is None else f"process {tid}",
+        priority,
+    )
     return True
