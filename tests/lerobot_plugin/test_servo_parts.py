@@ -15,7 +15,7 @@ from tests.lerobot_plugin.config_fake_bus_robot import FakeBusRobotConfig
 from uttg_collect.lerobot_plugin import UttgSimAlohaConfig
 from uttg_collect.lerobot_plugin.errors import KeyMismatchError, PluginConfigError
 from uttg_collect.lerobot_plugin.servo import UttgServo, UttgServoConfig
-from uttg_collect.lerobot_plugin.servo.host import BusReads
+from uttg_collect.lerobot_plugin.servo.bus_reads import BusReads
 from uttg_collect.lerobot_plugin.servo.image_slots import IN_SLOT, ImageSlots
 from uttg_collect.lerobot_plugin.servo.joint_keys import inner_action_keys
 from uttg_collect.lerobot_plugin.servo.sim_inner import adapt_inner_config

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import os
 import signal
 import threading
 import time
@@ -32,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from uttg_collect.lerobot_plugin.servo.action_source import ActionSource
+from uttg_collect.lerobot_plugin.servo.bus_reads import BusReads
 from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
 from uttg_collect.lerobot_plugin.servo.priority import PLANNER_PRIORITY, make_current_thread_realtime
 from uttg_collect.lerobot_plugin.servo.sim_inner import SimInner
@@ -99,7 +99,6 @@ class ServoHost:
         self.counts = InputCounts()
         self.error: str | None = None
         self.writes = 0
-        self.skipped_writes = 0
         self.lateness = np.zeros(STATS_TICKS)
         self.write_s = np.zeros(STATS_TICKS)
         self._exit = contextlib.ExitStack()
@@ -142,7 +141,7 @@ class ServoHost:
         if self.realtime is None:
             self.realtime = self.spec.realtime and make_current_thread_realtime()
             pid = self.driver.planner.pid
-            if self.realtime and pid is not None and os.environ.get("UTTG_PLANNER_RT", "1") == "1":
+            if self.realtime and pid is not None:
                 make_current_thread_realtime(PLANNER_PRIORITY, pid)
         try:
             return self._write(t, q)
@@ -167,7 +166,6 @@ class ServoHost:
                 # the scene was reset (a new lerobot-record episode): start again from where the robot is
                 self.restart(t, self.sim.measured(), "the sim robot's scene was reset")
                 self.brake.cancel()
-                self.skipped_writes += 1
                 return False
             begin = clock.now()
             try:
@@ -262,46 +260,6 @@ class ServoHost:
                 self.images.close()
         logger.info("uttg_servo closed after %d writes: %s", self.writes, summary)
         return summary
-
-
-class BusReads:
-    """Observation reads handed to the servo thread, which does them after its write (see ``observation``)."""
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._pending: tuple[threading.Event, list[Any]] | None = None
-
-    def _claim(self, request: tuple[threading.Event, list[Any]] | None = None) -> bool:
-        with self._lock:
-            if self._pending is None or (request is not None and self._pending is not request):
-                return False
-            self._pending = None
-            return True
-
-    def serve(self, read: Callable[[], Any]) -> None:
-        """Servo thread: do the pending read, if any."""
-        request = self._pending
-        if request is not None and self._claim(request):
-            done, box = request
-            try:
-                box.append(("ok", read()))
-            except Exception as err:  # noqa: BLE001 - raised in the requesting thread
-                box.append(("error", err))
-            done.set()
-
-    def read(self, read: Callable[[], Any], running: Callable[[], bool]) -> Any:
-        """Requesting thread: the servo thread's read, or our own once the servo is not running."""
-        request: tuple[threading.Event, list[Any]] = (threading.Event(), [])
-        with self._lock:
-            self._pending = request
-        done, box = request
-        while not done.wait(0.05):
-            if not running() and self._claim(request):
-                return read()
-        status, value = box[0]
-        if status == "error":
-            raise value
-        return value
 
 
 def _answer(conn: Any, fn: Callable[[], Any]) -> None:
