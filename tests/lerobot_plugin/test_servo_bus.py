@@ -75,17 +75,16 @@ def test_the_motors_receive_a_smooth_stream_at_the_output_rate_that_comes_to_res
     assert stats["error"] is None and stats["counters"]["guard_acted"] == 0
     assert stats["inputs"].get("accepted", 0) == len(sent) + len(again)
 
-    # rate: one write per tick, on the tick grid
+    # rate: one write per tick, one tick apart
     dt = 1.0 / RATE_OUT
     span = t[-1] - t[0]
     assert abs((len(t) - 1) / span - RATE_OUT) < 0.01 * RATE_OUT
-    ticks = np.floor((t - stats["epoch"]) / dt).astype(int)  # a write is late by less than a tick
-    assert np.all(np.diff(ticks[10:]) >= 1)  # (the first ticks: the servo thread starting up)
-    assert np.mean(np.diff(ticks) == 1) > 0.99
+    gaps = np.diff(t)
+    assert np.mean(np.abs(gaps - dt) < 0.5 * dt) > 0.99
 
     # C2 within the limits, inside the position range (finite differences of what the motors received)
     limits = _model().action_limits()
-    contiguous = np.split(q, np.flatnonzero(np.diff(ticks) != 1) + 1)
+    contiguous = np.split(q, np.flatnonzero(gaps > 1.5 * dt) + 1)
     assert sum(limit_violations(part, dt, limits) for part in contiguous if len(part) > 4) == 0
     assert np.all(q >= limits.lower - 1e-9) and np.all(q <= limits.upper + 1e-9)
     assert np.ptp(q[:, 0]) > 0.6  # it did follow the sine

@@ -79,10 +79,11 @@ class ServoHost:
         self.spec, self.inner, self.failed = spec, inner, failed
         self.bus = threading.Lock()
         self.scales = np.asarray(spec.scales, dtype=float)
-        self.source = ActionSource(spec.planner.rate_in)
+        clock = WallClock()
+        self.source = ActionSource(spec.planner.rate_in, lambda: clock.epoch)
         self.sim = SimInner.of(inner)
         driver = make_driver(
-            WallClock(),
+            clock,
             self.source,
             InputStage(spec.planner.limits.num_joints),
             PlannerProcess(spec.planner),
@@ -184,12 +185,19 @@ class ServoHost:
         return False
 
     def restart(self, t: float, q0: np.ndarray, why: str) -> None:
-        """The pipeline starts again at the next tick from ``q0`` at rest (its counters restart: kept here)."""
+        """The pipeline starts again one tick from now, from ``q0`` at rest (its counters restart: kept here).
+
+        On a new time base: for a moment after the restart the planner process may still write ticks of the
+        previous part into the shared ring, and with the old numbering the servo would take them for the new
+        part's (measured: the output guard then acted on up to 269 ticks); numbered from 0 again, they never
+        match. The writes stay one tick apart, not on the previous part's grid.
+        """
         part = self.driver.pipeline.counters()
         for key, value in part.items():
             self.totals[key] = self.totals.get(key, 0) + value
         logger.info("uttg_servo: %s: planning from rest (the part before: %s)", why, part)
-        self.driver.start_episode(t + self.driver.dt, q0, self.counts, None)
+        self.driver.clock.start()
+        self.driver.start_episode(self.driver.dt, q0, self.counts, None)
 
     def counters(self) -> dict[str, int]:
         """The pipeline's counters over the whole session (all restarts)."""
@@ -273,7 +281,6 @@ def _answer(conn: Any, fn: Callable[[], Any]) -> None:
 
 def serve(conn: Any, host: ServoHost) -> None:
     """The parent's messages, in order, until ``stop`` or the parent's end of the pipe."""
-    epoch = host.driver.clock.epoch
     handlers: dict[str, Callable[..., Any]] = {
         "obs": host.observation,
         "snapshot": lambda: host.sim.snapshot() if host.sim is not None else None,
@@ -289,7 +296,7 @@ def serve(conn: Any, host: ServoHost) -> None:
             return
         kind = msg[0]
         if kind == "act":
-            host.source.put(msg[1] - epoch, msg[2])
+            host.source.put(msg[1], msg[2])
         elif kind == "episode":
             host.announce(int(msg[1]))
         elif kind == "stop":
