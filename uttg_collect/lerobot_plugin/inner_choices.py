@@ -15,10 +15,11 @@ Both are looked up when the parser is built, so teleoperators registered by othe
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
+from uttg_collect.lerobot_plugin.registry_choice import RegistryChoice
 from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
 
 
@@ -29,30 +30,18 @@ def _is_uttg(config_class: type) -> bool:
 
 
 @dataclass
-class InnerTeleoperatorChoice:
-    """Draccus choice type (structural ``ChoiceType``): LeRobot's teleoperators minus ``uttg``.
+class InnerTeleoperatorChoice(RegistryChoice):
+    """Every registered LeRobot teleoperator except ``uttg`` itself."""
 
-    A (field-less) dataclass because draccus only expands ``X | None`` fields whose ``X`` is one.
-    """
-
-    @classmethod
-    def get_known_choices(cls) -> dict[str, Any]:
-        return {name: c for name, c in TeleoperatorConfig.get_known_choices().items() if not _is_uttg(c)}
+    _what: ClassVar[str] = "teleoperator that can run inside uttg"
 
     @classmethod
-    def get_choice_class(cls, name: str) -> Any:
-        return cls.get_known_choices()[name]  # KeyError: draccus reports the unknown choice
+    def _registry(cls) -> dict[str, Any]:
+        return dict(TeleoperatorConfig.get_known_choices())
 
     @classmethod
-    def get_choice_name(cls, subcls: type) -> str:
-        for name, choice in cls.get_known_choices().items():
-            if choice is subcls:
-                return name
-        raise ValueError(f"{subcls} is not a teleoperator that can run inside uttg")
-
-    @classmethod
-    def default_choice_name(cls) -> str | None:
-        return None
+    def _excluded(cls, config_class: Any) -> bool:
+        return _is_uttg(config_class)
 
 
 @dataclass
