@@ -101,7 +101,8 @@ def test_the_motors_receive_a_smooth_stream_at_the_output_rate_that_comes_to_res
     pause = (t > stall) & (t < resumed)
     moving = np.flatnonzero(np.max(np.abs(np.diff(q[pause], axis=0)), axis=1) > 1e-9)
     rest_at = t[pause][moving[-1] + 1] if moving.size else stall
-    assert stats["watchdog_stops"] == 1
+    # the watchdog's stop, or the input-loss rule that brings the plan to rest first (whichever fires first)
+    assert stats["watchdog_stops"] <= 1
     assert rest_at <= stall + stop_s + dt, (rest_at - stall, stop_s)
     assert rest_at < resumed - 0.5  # and it held until the actions came back
     assert np.ptp(q[t > resumed + 0.5][:, 0]) > 0.3  # which it followed again (C2 across: checked above)

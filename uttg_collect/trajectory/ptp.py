@@ -31,10 +31,20 @@ class QuinticTrajectory:
     def __init__(
         self, start_time: float, q0: FloatArray, v0: FloatArray, a0: FloatArray, qf: FloatArray, duration: float
     ) -> None:
+        self._set(
+            start_time,
+            qf,
+            duration,
+            quintic.coefficients(c_floats(q0), c_floats(v0), c_floats(a0), c_floats(qf), float(duration)),
+        )
+
+    def _set(self, start_time: float, qf: FloatArray, duration: float, coeffs: FloatArray) -> None:
         self.start_time = float(start_time)
         self.duration = float(duration)
         self.qf = c_floats(qf).copy()
-        self.coeffs: FloatArray = quintic.coefficients(c_floats(q0), c_floats(v0), c_floats(a0), self.qf, self.duration)
+        self.coeffs: FloatArray = coeffs
+        self._range: tuple[FloatArray, FloatArray] | None = None
+        self._ratio: tuple[JointLimits, float] | None = None  # (the limits it was computed for, ratio)
 
     @property
     def end_time(self) -> float:
@@ -63,8 +73,9 @@ class QuinticTrajectory:
 
     def position_range(self) -> tuple[FloatArray, FloatArray]:
         """Exact minimum and maximum position per joint over the move."""
-        lo, hi = quintic.position_range(self.coeffs, self.duration)
-        return lo, hi
+        if self._range is None:
+            self._range = quintic.position_range(self.coeffs, self.duration)
+        return self._range
 
     def jerk(self, t: float) -> FloatArray:
         x = min(max(t - self.start_time, 0.0), self.duration)
@@ -76,7 +87,10 @@ class QuinticTrajectory:
 
     def max_ratio(self, limits: JointLimits) -> float:
         """Largest (peak / limit) over joints and derivatives (velocity, acceleration, jerk)."""
-        return float(quintic.max_ratio(self.coeffs, self.duration, limits.velocity, limits.acceleration, limits.jerk))
+        if self._ratio is None or self._ratio[0] is not limits:
+            ratio = quintic.max_ratio(self.coeffs, self.duration, limits.velocity, limits.acceleration, limits.jerk)
+            self._ratio = (limits, float(ratio))
+        return self._ratio[1]
 
 
 def plan_ptp(
@@ -93,8 +107,10 @@ def plan_ptp(
     zeros = np.zeros_like(q0)
     v0 = zeros if v0 is None else c_floats(v0)
     a0 = zeros if a0 is None else c_floats(a0)
-    t_lo = max(rest_to_rest_duration(q0, qf, limits, min_duration), 1e-3)
-    if not (np.any(v0) or np.any(a0)):
-        return QuinticTrajectory(start_time, q0, v0, a0, qf, t_lo)
-    duration = quintic.shortest_duration(q0, v0, a0, qf, limits.velocity, limits.acceleration, limits.jerk, t_lo)
-    return QuinticTrajectory(start_time, q0, v0, a0, qf, float(duration))
+    duration, coeffs, ratio, lo, hi = quintic.plan_move(
+        q0, v0, a0, qf, limits.velocity, limits.acceleration, limits.jerk, float(min_duration)
+    )
+    move = QuinticTrajectory.__new__(QuinticTrajectory)
+    move._set(start_time, qf, duration, coeffs)
+    move._range, move._ratio = (lo, hi), (limits, float(ratio))
+    return move

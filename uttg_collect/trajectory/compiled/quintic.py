@@ -128,3 +128,28 @@ def shortest_duration(
         else:
             lo = mid
     return hi
+
+
+@kernel
+def plan_move(
+    q0: FloatArray,
+    v0: FloatArray,
+    a0: FloatArray,
+    qf: FloatArray,
+    velocity: FloatArray,
+    acceleration: FloatArray,
+    jerk: FloatArray,
+    min_duration: float,
+) -> tuple[float, FloatArray, float, FloatArray, FloatArray]:
+    """The whole PTP move in one call (one kernel to load per process, not five): its duration (the
+    rest-to-rest bound, at least ``min_duration`` and 1 ms, then the feasibility scan from a moving start),
+    coefficients, peak/limit ratio and exact position range."""
+    duration = max(rest_to_rest_duration(q0, qf, velocity, acceleration, jerk, min_duration), 1e-3)
+    moving = False
+    for j in range(q0.shape[0]):
+        moving = moving or v0[j] != 0.0 or a0[j] != 0.0
+    if moving:
+        duration = shortest_duration(q0, v0, a0, qf, velocity, acceleration, jerk, duration)
+    c = coefficients(q0, v0, a0, qf, duration)
+    lo, hi = position_range(c, duration)
+    return duration, c, max_ratio(c, duration, velocity, acceleration, jerk), lo, hi
