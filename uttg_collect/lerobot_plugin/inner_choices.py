@@ -15,11 +15,10 @@ Both are looked up when the parser is built, so teleoperators registered by othe
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
-from uttg_collect.lerobot_plugin.registry_choice import RegistryChoice
 from uttg_collect.sources.configs import LeaderSourceConfig, SourceConfig
 
 
@@ -30,18 +29,30 @@ def _is_uttg(config_class: type) -> bool:
 
 
 @dataclass
-class InnerTeleoperatorChoice(RegistryChoice):
-    """Every registered LeRobot teleoperator except ``uttg`` itself."""
+class InnerTeleoperatorChoice:
+    """Draccus choice type (structural ``ChoiceType``): LeRobot's teleoperators minus ``uttg``.
 
-    _what: ClassVar[str] = "teleoperator that can run inside uttg"
-
-    @classmethod
-    def _registry(cls) -> dict[str, Any]:
-        return dict(TeleoperatorConfig.get_known_choices())
+    A (field-less) dataclass because draccus only expands ``X | None`` fields whose ``X`` is one.
+    """
 
     @classmethod
-    def _excluded(cls, config_class: Any) -> bool:
-        return _is_uttg(config_class)
+    def get_known_choices(cls) -> dict[str, Any]:
+        return {name: c for name, c in TeleoperatorConfig.get_known_choices().items() if not _is_uttg(c)}
+
+    @classmethod
+    def get_choice_class(cls, name: str) -> Any:
+        return cls.get_known_choices()[name]  # KeyError: draccus reports the unknown choice
+
+    @classmethod
+    def get_choice_name(cls, subcls: type) -> str:
+        for name, choice in cls.get_known_choices().items():
+            if choice is subcls:
+                return name
+        raise ValueError(f"{subcls} is not a teleoperator that can run inside uttg")
+
+    @classmethod
+    def default_choice_name(cls) -> str | None:
+        return None
 
 
 @dataclass
