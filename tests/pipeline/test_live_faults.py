@@ -50,15 +50,17 @@ def test_underruns_are_stored_with_the_episode() -> None:
     rig.open_source(clock.now)
     try:
         planner = rig.planner_process()
-        timer = threading.Timer(
-            0.5,
-            lambda: (
-                os.kill(planner.pid, signal.SIGSTOP),
-                threading.Timer(0.15, os.kill, args=(planner.pid, signal.SIGCONT)).start(),
-            ),
-        )
-        timer.start()
-        result = run_episode(rig, EpisodeSpec(0, 0, 1.2), None, clock=clock)
+        frozen = threading.Event()
+
+        def freeze_once(frame: int, t: float, success: bool) -> None:
+            """0.4 s into the episode (its own time, whatever the set-up took), stop the planner for 150 ms."""
+            if t >= 0.4 and not frozen.is_set():
+                frozen.set()
+                os.kill(planner.pid, signal.SIGSTOP)
+                threading.Timer(0.15, os.kill, args=(planner.pid, signal.SIGCONT)).start()
+
+        result = run_episode(rig, EpisodeSpec(0, 0, 1.2), None, progress=freeze_once, clock=clock)
+        assert frozen.is_set()
         meta = episode_meta(rig, result, "task", {})
     finally:
         rig.close()
