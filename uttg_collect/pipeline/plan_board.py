@@ -28,10 +28,12 @@ import numpy as np
 
 from uttg_collect.trajectory.piecewise import GroupedPlan, PlanPackingError, from_flat, to_flat
 
-#: header: version, active slot, per slot (valid_from, used values, slot version), the servo's last decided
-#: tick, the version of the plan the servo last took, the tick the servo is deciding
-HEADER = 11
-_SENT, _ACCEPTED, _DECIDING = 8, 9, 10
+#: header: version, active slot, per slot (valid_from, used values, slot version, episode generation), the
+#: servo's last decided tick, the version of the plan the servo last took, the tick the servo is deciding, the
+#: episode generation readers accept
+HEADER = 14
+_PER_SLOT = 4
+_SENT, _ACCEPTED, _DECIDING, _GENERATION = 10, 11, 12, 13
 #: values per slot: 512 pieces of degree 5 over 14 joints with room to spare
 CAPACITY = 65536
 
@@ -49,8 +51,11 @@ class PlanBoard:
         self._cache: dict[tuple[int, float], list] = {}
         self._taken: tuple[float, list] | None = None  # (version, plan) the servo continues
 
-    def clear(self) -> None:
+    def clear(self, generation: int = 0) -> None:
+        """Empty, for episode ``generation``: a plan published later for another generation (the planner still
+        finishing the previous episode) is never read."""
         self._values[:HEADER] = 0.0
+        self._values[_GENERATION] = generation
         self._values[1] = -1.0  # no plan yet
         self._values[_SENT] = self._values[_DECIDING] = -1.0
         self._values[_ACCEPTED] = 0.0
@@ -88,14 +93,15 @@ class PlanBoard:
         return float(self._values[_ACCEPTED])
 
     # -- writer (planner process) -----------------------------------------------------------------
-    def publish(self, plan: GroupedPlan, valid_from: float) -> float:
-        """Publish ``plan``, in effect from ``valid_from``; returns its version."""
+    def publish(self, plan: GroupedPlan, valid_from: float, generation: int = 0) -> float:
+        """Publish ``plan`` of episode ``generation``, in effect from ``valid_from``; returns its version."""
         header = self._values
         slot = 0 if header[1] != 0 else 1
         used = to_flat(plan, self._slot(slot))
-        base = 2 + 3 * slot
+        base = 2 + _PER_SLOT * slot
         stamp = header[0] + 1
         header[base], header[base + 1], header[base + 2] = valid_from, used, stamp
+        header[base + 3] = generation
         header[1] = slot
         header[0] = stamp  # written last: readers see a complete slot
         return stamp
@@ -119,10 +125,10 @@ class PlanBoard:
             version, active = header[0], int(header[1])
             if active < 0:
                 return None
-            slot = active if header[2 + 3 * active] <= t else 1 - active
-            base = 2 + 3 * slot
+            slot = active if header[2 + _PER_SLOT * active] <= t else 1 - active
+            base = 2 + _PER_SLOT * slot
             valid_from, used, stamp = header[base], int(header[base + 1]), header[base + 2]
-            if stamp <= 0 or valid_from > t:
+            if stamp <= 0 or valid_from > t or header[base + 3] != header[_GENERATION]:
                 return None
             key = (slot, stamp)
             if key in self._cache:

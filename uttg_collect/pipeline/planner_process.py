@@ -52,8 +52,10 @@ READY_TIMEOUT_S = 300.0
 
 
 def _ring(shm: shared_memory.SharedMemory, width: int) -> np.ndarray:
-    """Slot = (tick index, q, qd, qdd): the servo's output guard needs the plan's velocity and acceleration."""
-    return np.ndarray((SLOTS, 3 * width + 1), dtype=np.float64, buffer=shm.buf)
+    """Slot = (tick index, episode generation, q, qd, qdd): the servo's output guard needs the plan's velocity
+    and acceleration; the generation keeps ticks the child computed for the previous episode, after the parent
+    started a new one, from being read as the new episode's (same tick numbers on the same time base)."""
+    return np.ndarray((SLOTS, 3 * width + 2), dtype=np.float64, buffer=shm.buf)
 
 
 def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: int, inbox, outbox) -> None:
@@ -72,7 +74,7 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
     dt = 1.0 / spec.rate_out
     planner = Planner(spec)  # first use imports and builds: not in an episode
     load_kernels()  # the compiled planner's first call loads (or compiles) its kernels: not in an episode
-    active, epoch, k, version = False, 0.0, 0, None
+    active, epoch, k, version, generation = False, 0.0, 0, None, 0
     counters = {"skipped_ticks": 0, "late_plans": 0}
     parent = os.getppid()
     outbox.put(("ready",))
@@ -105,7 +107,8 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
                         if follower.plan_version != version:
                             plan = follower.plan()
                             if plan is not None:
-                                published = board.publish(plan, k * dt)  # before the first command from it
+                                # before the first command from it
+                                published = board.publish(plan, k * dt, generation)
                                 if board.settled_sent() >= k and board.accepted != published:
                                     # The servo decided tick k on its own before the plan was out (a stall
                                     # inside the re-plan): undo the re-plan, re-plan a lookahead later.
@@ -116,13 +119,15 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
                                     continue
                             version = follower.plan_version
                     except SAMPLE_ERRORS as err:
-                        last_q = ring[(k - 1) % SLOTS, 1 : 1 + width].copy()
+                        last_q = ring[(k - 1) % SLOTS, 2 : 2 + width].copy()
                         k = int(round(planner.restart_at_rest(err, k * dt, last_q, dt) / dt))
                         follower, version = planner.follower, None
                         assert follower is not None
                         continue
                     slot = ring[k % SLOTS]
-                    slot[1 : 1 + width], slot[1 + width : 1 + 2 * width], slot[1 + 2 * width :] = q, qd, qdd
+                    slot[0] = -1  # incomplete while written
+                    slot[2 : 2 + width], slot[2 + width : 2 + 2 * width], slot[2 + 2 * width :] = q, qd, qdd
+                    slot[1] = generation
                     slot[0] = k  # written last: the slot is complete once its index matches
                     k += 1
                 timeout = max(0.0, epoch + (k - lookahead) * dt - time.perf_counter())
@@ -143,7 +148,7 @@ def _planner_main(shm_name: str, board_name: str, spec: PlannerSpec, lookahead: 
                 for result in planner.results():
                     outbox.put(("push", *result))
             elif kind == "start":
-                _, q0, epoch, t0, wait_for_target = msg
+                _, q0, epoch, t0, wait_for_target, generation = msg
                 planner.start(t0, q0, wait_for_target)
                 active, k, version = True, int(np.ceil(t0 / dt - 1e-9)), None
                 counters = dict.fromkeys(counters, 0)
@@ -171,7 +176,7 @@ class PlannerProcess:
         lookahead = max(1, round(lookahead_s * spec.rate_out))
         ctx = mp.get_context("spawn")  # never fork a process that holds GL contexts and threads
         self.width = width = spec.limits.num_joints
-        self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * (3 * width + 1) * 8)
+        self._shm = shared_memory.SharedMemory(create=True, size=SLOTS * (3 * width + 2) * 8)
         self._ring = _ring(self._shm, width)
         self._ring[:, 0] = -1
         self._board_shm = shared_memory.SharedMemory(create=True, size=board_size())
@@ -187,6 +192,7 @@ class PlannerProcess:
         self._proc.start()
         self.error: str | None = None
         self._previous_episode = False
+        self._generation = 0  # of the episode; the ring's and the board's entries carry it
         # ready = imported, built and the kernels loaded; a first-ever run compiles them (~15 s, more on a
         # loaded machine)
         self._expect("ready", timeout=READY_TIMEOUT_S)
@@ -209,10 +215,13 @@ class PlannerProcess:
         """A new episode at time ``t0`` from ``q0`` (see :meth:`Planner.start`); tick ``k`` is due at
         ``epoch + k / rate_out`` (``perf_counter``). Never blocks: until the child has computed the first ticks,
         the servo rests at ``q0`` (``wait_first_ticks`` waits for them)."""
+        self._generation += 1
         self._ring[:, 0] = -1
-        self.board.clear()
+        self.board.clear(self._generation)
         self._previous_episode = True  # results until "started" belong to the previous episode
-        self._inbox.put(("start", np.asarray(q0, dtype=float), float(epoch), float(t0), bool(wait_for_target)))
+        self._inbox.put(
+            ("start", np.asarray(q0, dtype=float), float(epoch), float(t0), bool(wait_for_target), self._generation)
+        )
 
     def wait_first_ticks(self, timeout: float = 1.0) -> None:
         """Until the child has computed the first ticks of the episode (or ``timeout`` passed)."""
@@ -241,10 +250,10 @@ class PlannerProcess:
     def tick(self, k: int, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Position, velocity, acceleration of tick ``k`` if the planner has written it (never blocks)."""
         slot = self._ring[k % SLOTS]
-        if slot[0] != k:
+        if slot[0] != k or slot[1] != self._generation:
             return None
-        values = slot[1:].copy()
-        if slot[0] != k:
+        values = slot[2:].copy()
+        if slot[0] != k or slot[1] != self._generation:
             return None
         w = self.width
         return values[:w], values[w : 2 * w], values[2 * w :]

@@ -187,10 +187,9 @@ class ServoHost:
     def restart(self, t: float, q0: np.ndarray, why: str) -> None:
         """The pipeline starts again one tick from now, from ``q0`` at rest (its counters restart: kept here).
 
-        On a new time base: for a moment after the restart the planner process may still write ticks of the
-        previous part into the shared ring, and with the old numbering the servo would take them for the new
-        part's (measured: the output guard then acted on up to 269 ticks); numbered from 0 again, they never
-        match. The writes stay one tick apart, not on the previous part's grid.
+        On a new time base numbered from 0, so the writes stay one tick apart. Ticks the planner process still
+        writes for the previous part are never taken for the new part's: ring and plan board entries carry the
+        episode generation (before that tag, on the old numbering, the output guard acted on up to 269 ticks).
         """
         part = self.driver.pipeline.counters()
         for key, value in part.items():
