@@ -76,3 +76,16 @@ def test_a_failing_replan_finishes_the_plan_at_rest_and_starts_again_there():
     rest = end_time(plan)
     q_rest, qd_rest, _ = planner.tick(1000, rest + 1.0)
     assert q_rest == pytest.approx(evaluate_state(plan, rest, 2)[0]) and np.abs(qd_rest).max() < 1e-9
+
+
+def test_the_pipeline_checks_nothing_of_its_source_before_the_first_episode():
+    """The teleoperator's servo runs before a sim robot's first scene starts the episode (and so the source's)."""
+    from uttg_collect.pipeline.clocks import SimClock
+    from uttg_collect.pipeline.drivers import make_driver
+    from uttg_collect.pipeline.input_stage import InputStage
+    from uttg_collect.sources.scripted.operator import ScriptedSource
+
+    source = ScriptedSource()  # its state exists from start_episode on
+    driver = make_driver(SimClock(), source, InputStage(2), _planner(), LIMITS, LIMITS, 200.0, 0.5)
+    assert driver.pipeline.check(0.0) is False
+    assert driver.pipeline.command(0, 0.0) is None

@@ -142,6 +142,8 @@ class CommandPipeline:
 
     def check(self, now: float) -> bool:
         """Source failure, end of a finite stream, input stall (each logged once); True while stalled."""
+        if not self._started:  # the servo runs before the first episode (a sim robot's scene starts it)
+            return False
         if self.failure is None:
             reason = self.source.failure()
             if reason:
