@@ -92,10 +92,10 @@ class RecordedDataset:
     """A LeRobot v3 root (see module docstring); raises :class:`NotADatasetError` when it is not one."""
 
     def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+        self.info = _read_info(self.root)  # before LeRobot's import (5 s): a wrong path is told at once
         from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
 
-        self.root = Path(root)
-        self.info = _read_info(self.root)
         self.repo_id = f"local/{self.root.resolve().name}"
         try:
             self.meta = LeRobotDatasetMetadata(self.repo_id, root=self.root)
