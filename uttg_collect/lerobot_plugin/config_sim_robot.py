@@ -35,10 +35,15 @@ class UttgSimRobotConfig(RobotConfig):
     reset_per_episode: bool = True
     #: take the initial scenes from a dataset recorded by uttg-record (its stored per-episode scenes)
     scene_from: str | None = None
+    #: suffix of every joint's action and observation key: "" (uttg-record's datasets, lerobot/aloha_sim_*) or
+    #: ".pos" (LeRobot's arms; lerobot-rollout gives a policy only the ".pos" joint features)
+    joint_suffix: str = ""
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.fps <= 0 or self.rate_out <= 0:
             raise ValueError(f"--robot.fps and --robot.rate_out must be > 0, got {self.fps} and {self.rate_out}")
+        if self.joint_suffix not in ("", ".pos"):
+            raise ValueError(f"--robot.joint_suffix must be '' or '.pos', got {self.joint_suffix!r}")
         if self.episode < 0:
             raise ValueError(f"--robot.episode must be >= 0, got {self.episode}")

@@ -5,7 +5,8 @@
   known before ``connect()``, as lerobot-record needs to build the dataset schema.
 - ``send_action``: exactly ``1/fps`` simulated seconds, the command interpolated at ``rate_out`` inside the
   step (:mod:`sim_stepping`). Values may be floats, numpy scalars or 0-d tensors (lerobot-replay's); keys
-  may carry LeRobot's ``.pos`` suffix.
+  may carry LeRobot's ``.pos`` suffix. With ``--robot.joint_suffix=.pos`` the features themselves carry it
+  (lerobot-rollout hands a policy only ``.pos`` joint features).
 - ``connect()`` resets to the configured episode's scene; lerobot-record's episode announcements reset the
   next episodes (:mod:`episode_announcements`).
 - Cameras render on a worker thread, each observation's images started as soon as the ``send_action``
@@ -103,8 +104,13 @@ class UttgSimRobot(Robot):
         return load_robot(self.robot_model)
 
     @property
-    def action_keys(self) -> tuple[str, ...]:
+    def joint_names(self) -> tuple[str, ...]:
         return tuple(self._kinematics.action_names)
+
+    @property
+    def action_keys(self) -> tuple[str, ...]:
+        """The joint names plus ``--robot.joint_suffix`` (the keys of actions and joint observations)."""
+        return tuple(f"{name}{self.config.joint_suffix}" for name in self.joint_names)
 
     @property
     def home_action(self) -> np.ndarray:
@@ -146,10 +152,10 @@ class UttgSimRobot(Robot):
         self._registry.register(self.config.id, self)  # refuses a second connected robot with this id
         env = make_env(self.env_name, **self._env_kwargs())
         try:
-            if tuple(env.action_names) != self.action_keys:
+            if tuple(env.action_names) != self.joint_names:
                 raise UttgPluginError(
                     f"env {self.env_name} has actions {list(env.action_names)} but model {self.robot_model!r} has "
-                    f"{list(self.action_keys)}: the packaged robot parameter file and the scene disagree"
+                    f"{list(self.joint_names)}: the packaged robot parameter file and the scene disagree"
                 )
             if self.cameras:
                 self._cameras = RenderAhead(lambda: self._make_cameras(env))
@@ -315,8 +321,8 @@ class UttgSimRobot(Robot):
     def _action_vector(self, action: Mapping[str, Any]) -> np.ndarray:
         values = []
         missing = []
-        for key in self.action_keys:
-            value = action.get(key, action.get(f"{key}.pos"))
+        for key, name in zip(self.action_keys, self.joint_names, strict=True):
+            value = next((action[k] for k in (key, name, f"{name}.pos") if k in action), None)
             if value is None:
                 missing.append(key)
                 continue

@@ -198,7 +198,7 @@ def _driver(
         WallClock() if wall else SimClock(),
         source,
         stage,
-        PlannerProcess(spec) if wall else Planner(spec),
+        PlannerProcess(spec, config.generator.lookahead_s) if wall else Planner(spec),
         limits,
         robot.action_limits(),
         rate_out,

@@ -16,7 +16,7 @@ from uttg_collect.errors import UttgError
 from uttg_collect.pipeline.clocks import SimClock, WallClock
 from uttg_collect.pipeline.drivers import make_driver
 from uttg_collect.pipeline.planner import Planner, PlannerSpec
-from uttg_collect.pipeline.planner_process import LOOKAHEAD_S, PlannerProcess
+from uttg_collect.pipeline.planner_process import PlannerProcess
 from uttg_collect.pipeline.sim_driver import SimClockDriver
 from uttg_collect.pipeline.wall_driver import WallClockDriver
 from uttg_collect.provenance import software
@@ -44,8 +44,6 @@ class RigConfig:
     height: int = 480
     geom_groups: tuple[int, ...] | None = None
     tail_s: float = 0.5
-    #: wall clock: how far ahead of each tick its command is computed (absorbs slow plans) [s]
-    command_lookahead_s: float = LOOKAHEAD_S
     #: pose inputs: PlaCo IK (posture weight)
     ik: IKSettings = field(default_factory=IKSettings)
     #: normalized gripper range the planner may overshoot by (the sim clips into 0..1, see planning_limits)
@@ -153,7 +151,7 @@ class Rig:
     def planner_process(self) -> PlannerProcess:
         """The session's planner process for the wall clock (started on first use, see ``planner_process``)."""
         if self._planner is None or not self._planner.alive:
-            self._planner = PlannerProcess(self.planner_spec, self.config.command_lookahead_s)
+            self._planner = PlannerProcess(self.planner_spec, self.config.generator.lookahead_s)
             self._drivers.pop("wall", None)
         return self._planner
 

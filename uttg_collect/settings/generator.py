@@ -28,6 +28,9 @@ class GeneratorSettings:
     rate_out: float = 200.0
     #: no input for this long: the command comes to rest until input resumes [s]
     watchdog_s: float = 0.5
+    #: wall clock: how far ahead of the servo the planner computes each command; latency every input pays,
+    #: slack for slow re-plans and a busy machine [ms]
+    lookahead_ms: float = 20.0
 
     def __post_init__(self) -> None:
         from uttg_collect.methods import MODES, UnknownMethodError, parse_method
@@ -38,7 +41,7 @@ class GeneratorSettings:
             )
         if not isinstance(self.predict, bool):
             raise GeneratorSettingsError(f"generator.predict must be true or false, got {self.predict!r}")
-        for name, unit in (("rate_out", "Hz"), ("watchdog_s", "s")):
+        for name, unit in (("rate_out", "Hz"), ("watchdog_s", "s"), ("lookahead_ms", "ms")):
             value = getattr(self, name)
             if (
                 isinstance(value, bool)
@@ -56,6 +59,10 @@ class GeneratorSettings:
     def explicit(self) -> bool:
         """True when ``method`` was given (mode and predict then do not apply)."""
         return self.method is not None
+
+    @property
+    def lookahead_s(self) -> float:
+        return self.lookahead_ms * 1e-3
 
     def method_spec(self) -> str:
         """The method spec these settings select (what ``make_follower`` and the planner process take)."""

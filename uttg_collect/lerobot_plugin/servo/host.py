@@ -63,6 +63,7 @@ class HostSpec:
     #: inner robot units per SI unit, per action
     scales: tuple[float, ...]
     watchdog_s: float
+    lookahead_s: float
     calibrate: bool = True
     realtime: bool = True
 
@@ -86,7 +87,7 @@ class ServoHost:
             clock,
             self.source,
             InputStage(spec.planner.limits.num_joints),
-            PlannerProcess(spec.planner),
+            PlannerProcess(spec.planner, spec.lookahead_s),
             spec.planner.limits,
             spec.robot_limits,
             spec.planner.rate_out,

@@ -8,6 +8,8 @@ on a bus error through a shared event, so ``send_action`` checks it without a ro
 
 from __future__ import annotations
 
+import atexit
+import logging
 import multiprocessing as mp
 import threading
 import time
@@ -17,6 +19,8 @@ import numpy as np
 
 from uttg_collect.lerobot_plugin.errors import UttgPluginError
 from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
+
+logger = logging.getLogger(__name__)
 
 if TYPE_CHECKING:  # the host loads the pipeline (and PlaCo through it): not when LeRobot scans the plugin
     from uttg_collect.lerobot_plugin.servo.host import HostSpec
@@ -51,6 +55,15 @@ class ServoProcess:
         self.epoch: float = info["epoch"]
         self.start_s: float = info["start_s"]
         self.images = ImageSlots(info["images"])
+        # A LeRobot command that ends on an exception without disconnect() (lerobot-rollout's config checks run
+        # after connect) would otherwise wait forever at exit: multiprocessing joins the servo process, which
+        # waits for its pipe. atexit runs this before multiprocessing's join (last registered, first run).
+        atexit.register(self._close_at_exit)
+
+    def _close_at_exit(self) -> None:
+        if self._proc.is_alive():
+            logger.warning("uttg_servo: exiting without disconnect(): stopping the servo and the inner robot")
+            self.close()
 
     def _receive(self, timeout: float, what: str) -> tuple[str, Any]:
         deadline = time.monotonic() + timeout
@@ -95,6 +108,7 @@ class ServoProcess:
 
     def close(self, timeout: float = 30.0) -> dict[str, Any]:
         """Stop the servo, then the inner robot disconnects (in the servo process); returns its summary."""
+        atexit.unregister(self._close_at_exit)
         try:
             if self._proc.is_alive():
                 return self.request("stop", timeout) or {}

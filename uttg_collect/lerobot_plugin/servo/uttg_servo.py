@@ -139,6 +139,7 @@ class UttgServo(Robot):
             keys=self._keys,
             scales=tuple(float(s) for s in self._scales),
             watchdog_s=generator.watchdog_s,
+            lookahead_s=generator.lookahead_s,
             calibrate=calibrate,
             realtime=self.config.realtime,
         )
