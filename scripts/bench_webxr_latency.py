@@ -12,7 +12,7 @@ exactly the previous one until an input moves it. For each step:
   lateness ``command_late_s``: when the servo sent it).
 
 Page-to-command = command - page send. It contains the planner's command lookahead (the wall-clock planner
-computes each tick ``LOOKAHEAD_S`` ahead, so the first tick a new input can change is that far out) and the
+computes each tick ``--generator.lookahead_ms`` ahead, so the first tick a new input can change is that far out) and the
 tick grid; the generator's smoothing lag (how long the command takes to *reach* the target) is not in it.
 
     uv run python scripts/bench_webxr_latency.py --episode-s 30 [--json out.json]
@@ -58,7 +58,7 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
-def record(work: Path, episode_s: float, period_ms: float, burst_ms: float) -> Path:
+def record(work: Path, episode_s: float, period_ms: float, burst_ms: float, lookahead_ms: float | None) -> Path:
     """Run ``uttg-record`` with the page in Chromium; the episode's ``.npz`` log."""
     from tests.sources.webxr_browser import browser, open_page
     from uttg_collect.sources.webxr.security import certificate
@@ -72,6 +72,8 @@ def record(work: Path, episode_s: float, period_ms: float, burst_ms: float) -> P
             "--dataset.repo_id", "local/webxr_latency", "--dataset.num_episodes", "1",
             "--dataset.episode_time_s", str(episode_s), "--dataset.fps", "10", "--sim.cameras", "[]",
             "--sim.width", "64", "--sim.height", "48", "--progress", "false"]  # fmt: skip
+    if lookahead_ms is not None:
+        args += ["--generator.lookahead_ms", str(lookahead_ms)]
     log_path = work / "record.log"
     with open(log_path, "w+") as log:
         proc = subprocess.Popen([sys.executable, "-m", "uttg_collect.cli.record", *args], stdout=log, stderr=log)
@@ -139,6 +141,7 @@ def main() -> int:
     parser.add_argument("--episode-s", type=float, default=30.0)
     parser.add_argument("--period-ms", type=float, default=1200.0, help="one step every this many ms")
     parser.add_argument("--burst-ms", type=float, default=200.0, help="frames sent after each step for this long")
+    parser.add_argument("--lookahead-ms", type=float, default=None, help="--generator.lookahead_ms (default its own)")
     parser.add_argument("--npz", type=Path, default=None, help="analyse this episode log instead of recording")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--keep", type=Path, default=None, help="record into this directory and keep it")
@@ -146,7 +149,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="uttg-webxr-latency-") as tmp:
         work = args.keep or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
-        npz = args.npz or record(work, args.episode_s, args.period_ms, args.burst_ms)
+        npz = args.npz or record(work, args.episode_s, args.period_ms, args.burst_ms, args.lookahead_ms)
         result = analyse(npz, gap_s=0.5 * (args.period_ms - args.burst_ms) / 1000.0)
         if args.npz is None:
             meta = json.loads(npz.with_suffix(".json").read_text())
