@@ -86,14 +86,16 @@ def breakdown(times: dict[str, list[float]], fps: int) -> str:
     parts = []
     for name in CALLS:
         values = np.asarray(times.get(name, [0.0])) * 1e3
-        parts.append(f"{name} {values.sum() / n:.1f} (p90 {np.percentile(values, 90):.1f})")
+        parts.append(f"{name} {values.sum() / n:.1f} (p90 {np.percentile(values, 90):.1f}, max {values.max():.0f})")
     busy = sum(np.sum(times.get(name, [0.0])) for name in CALLS if name != "precise_sleep") * 1e3 / n
     loop = np.sum(times.get("record_loop", [0.0])) * 1e3 / n
     rest = loop - busy - np.sum(times.get("precise_sleep", [0.0])) * 1e3 / n
     cpu = ", ".join(f"{name} {np.sum(times.get(name + '.cpu', [0.0])) * 1e3 / n:.1f}" for name in CALLS[:4])
     process = np.sum(times.get("record_loop.process_cpu", [0.0])) * 1e3 / n
+    first = ", ".join(f"{name} {1e3 * times.get(name, [0.0])[0]:.0f}" for name in CALLS[:3])
     return (
         f"  wall ms/iteration (budget {1e3 / fps:.1f}): " + ", ".join(parts) + f"; rest of the loop {rest:.1f}\n"
+        f"  first call [ms]: {first}\n"
         f"  CPU ms/iteration, loop thread: {cpu}; whole process (render worker, image writers): {process:.1f}"
     )
 

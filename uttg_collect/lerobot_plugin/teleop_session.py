@@ -194,6 +194,12 @@ def _driver(
     )
     stage = InputStage(robot.action_dim, source.foreign_clock)
     wall = clock == "wall"
+    if not wall:
+        # the planner runs inside LeRobot's loop here: its kernels load now, not in the first get_action()
+        # (measured 345 ms, ten frames of a 30 fps recording)
+        from uttg_collect.trajectory.compiled.warmup import load_kernels
+
+        load_kernels()
     return make_driver(
         WallClock() if wall else SimClock(),
         source,
