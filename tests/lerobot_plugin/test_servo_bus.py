@@ -142,3 +142,32 @@ def test_a_bus_error_stops_the_servo_and_the_next_send_action_says_why(tmp_path)
     finally:
         robot.disconnect()
     assert len(np.load(tmp_path / "writes.npz")["t"]) == 300  # not one write after the failure
+
+
+EXIT_WITHOUT_DISCONNECT = """
+import sys
+from tests.lerobot_plugin.test_servo_bus import _servo
+from pathlib import Path
+robot = _servo(Path(sys.argv[1]))
+robot.connect()
+robot.send_action({key: robot.get_observation()[key] for key in robot.action_features})
+raise RuntimeError("the caller fails after connect (as lerobot-rollout's dataset-name check does)")
+"""
+
+
+def test_a_caller_that_fails_without_disconnect_still_exits_and_stops_the_servo(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    result = subprocess.run(
+        [sys.executable, "-c", EXIT_WITHOUT_DISCONNECT, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=root,
+        timeout=120,  # before the exit hook, multiprocessing waited for the servo process forever
+    )
+    assert result.returncode == 1 and "the caller fails after connect" in result.stderr
+    assert "exiting without disconnect()" in result.stderr
+    assert (tmp_path / "writes.npz").is_file()  # the fake robot saves its log when it disconnects
