@@ -36,6 +36,41 @@ def _cli(name: str, args: list[str], env: dict[str, str], cwd: Path, timeout: fl
     return result.stdout + result.stderr
 
 
+def dataset_args(repo_id: str, root: Path, episodes: int, seconds: float) -> list[str]:
+    """lerobot-record's (and lerobot-rollout's) dataset flags: local, no reset phase, no sounds."""
+    return [
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+        f"--dataset.num_episodes={episodes}",
+        f"--dataset.episode_time_s={seconds:g}",
+        "--dataset.reset_time_s=0",
+        "--dataset.single_task=transfer the cube",
+        "--dataset.push_to_hub=false",
+        "--play_sounds=false",
+    ]
+
+
+def act_train_args(repo_id: str, root: Path, out: Path) -> list[str]:
+    """lerobot-train: ACT for 3 CPU steps, no pretrained backbone (nothing to download)."""
+    return [
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+        "--dataset.video_backend=pyav",
+        "--policy.type=act",
+        "--policy.device=cpu",
+        "--policy.pretrained_backbone_weights=null",
+        "--policy.push_to_hub=false",
+        "--policy.chunk_size=10",
+        "--policy.n_action_steps=10",
+        "--steps=3",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--log_freq=1",
+        f"--output_dir={out}",
+        "--wandb.enable=false",
+    ]
+
+
 @pytest.fixture
 def cli_env(tmp_path) -> dict[str, str]:
     env = dict(os.environ)
@@ -58,14 +93,7 @@ def test_record_train_replay_with_the_stock_clis(tmp_path, cli_env):
             CAMERAS,
             "--teleop.type=uttg",
             "--teleop.source.type=scripted",
-            "--dataset.repo_id=local/demo",
-            f"--dataset.root={root}",
-            "--dataset.num_episodes=2",
-            "--dataset.episode_time_s=2",
-            "--dataset.reset_time_s=0",
-            "--dataset.single_task=transfer the cube",
-            "--dataset.push_to_hub=false",
-            "--play_sounds=false",
+            *dataset_args("local/demo", root, 2, 2),
         ],
         cli_env,
         tmp_path,
@@ -77,28 +105,7 @@ def test_record_train_replay_with_the_stock_clis(tmp_path, cli_env):
     assert info["features"]["observation.images.top"]["shape"] == [96, 128, 3]
 
     out = tmp_path / "train"
-    _cli(
-        "lerobot-train",
-        [
-            "--dataset.repo_id=local/demo",
-            f"--dataset.root={root}",
-            "--dataset.video_backend=pyav",
-            "--policy.type=act",
-            "--policy.device=cpu",
-            "--policy.pretrained_backbone_weights=null",
-            "--policy.push_to_hub=false",
-            "--policy.chunk_size=10",
-            "--policy.n_action_steps=10",
-            "--steps=3",
-            "--batch_size=2",
-            "--num_workers=0",
-            "--log_freq=1",
-            f"--output_dir={out}",
-            "--wandb.enable=false",
-        ],
-        cli_env,
-        tmp_path,
-    )
+    _cli("lerobot-train", act_train_args("local/demo", root, out), cli_env, tmp_path)
     assert (out / "checkpoints" / "000003" / "pretrained_model" / "model.safetensors").is_file()
 
     log = _cli(

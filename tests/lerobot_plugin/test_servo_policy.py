@@ -15,7 +15,7 @@ import re
 
 import pytest
 
-from tests.lerobot_plugin.test_record_train import _cli, cli_env  # noqa: F401  (the fixture)
+from tests.lerobot_plugin.test_record_train import _cli, act_train_args, cli_env, dataset_args  # noqa: F401
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
 
@@ -39,14 +39,7 @@ def test_a_policy_rolls_out_and_replays_through_uttg_servo(tmp_path, cli_env):  
             f"--robot.cameras={CAMERA}",
             "--teleop.type=uttg",
             "--teleop.source.type=scripted",
-            "--dataset.repo_id=local/demo",
-            f"--dataset.root={demo}",
-            "--dataset.num_episodes=2",
-            "--dataset.episode_time_s=2",
-            "--dataset.reset_time_s=0",
-            "--dataset.single_task=transfer the cube",
-            "--dataset.push_to_hub=false",
-            "--play_sounds=false",
+            *dataset_args("local/demo", demo, 2, 2),
         ],
         cli_env,
         tmp_path,
@@ -54,28 +47,7 @@ def test_a_policy_rolls_out_and_replays_through_uttg_servo(tmp_path, cli_env):  
     info = json.loads((demo / "meta" / "info.json").read_text())
     assert info["features"]["action"]["names"][0] == "left_waist.pos"
     train = tmp_path / "train"
-    _cli(
-        "lerobot-train",
-        [
-            "--dataset.repo_id=local/demo",
-            f"--dataset.root={demo}",
-            "--dataset.video_backend=pyav",
-            "--policy.type=act",
-            "--policy.device=cpu",
-            "--policy.pretrained_backbone_weights=null",
-            "--policy.push_to_hub=false",
-            "--policy.chunk_size=10",
-            "--policy.n_action_steps=10",
-            "--steps=3",
-            "--batch_size=2",
-            "--num_workers=0",
-            f"--output_dir={train}",
-            "--wandb.enable=false",
-        ],
-        cli_env,
-        tmp_path,
-        timeout=600,
-    )
+    _cli("lerobot-train", act_train_args("local/demo", demo, train), cli_env, tmp_path, timeout=600)
     policy = train / "checkpoints" / "000003" / "pretrained_model"
     servo = [
         "--robot.type=uttg_servo",
@@ -91,14 +63,7 @@ def test_a_policy_rolls_out_and_replays_through_uttg_servo(tmp_path, cli_env):  
             "--strategy.type=episodic",
             *servo,
             f"--policy.path={policy}",
-            "--dataset.repo_id=local/rollout_demo",
-            f"--dataset.root={rollout}",
-            "--dataset.num_episodes=1",
-            "--dataset.episode_time_s=4",
-            "--dataset.reset_time_s=0",
-            "--dataset.single_task=transfer the cube",
-            "--dataset.push_to_hub=false",
-            "--play_sounds=false",
+            *dataset_args("local/rollout_demo", rollout, 1, 4),
         ],
         cli_env,
         tmp_path,

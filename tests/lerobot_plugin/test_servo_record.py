@@ -15,7 +15,7 @@ import re
 
 import pytest
 
-from tests.lerobot_plugin.test_record_train import _cli, cli_env  # noqa: F401  (the fixture)
+from tests.lerobot_plugin.test_record_train import _cli, cli_env, dataset_args  # noqa: F401  (the fixture)
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
 
@@ -34,14 +34,7 @@ def test_lerobot_record_through_uttg_servo_writes_a_dataset_whose_episodes_succe
             "--teleop.type=uttg",
             "--teleop.source.type=scripted",
             "--teleop.generator.method=zoh",
-            "--dataset.repo_id=local/servo_demo",
-            f"--dataset.root={root}",
-            "--dataset.num_episodes=2",
-            "--dataset.episode_time_s=18",
-            "--dataset.reset_time_s=0",
-            "--dataset.single_task=transfer the cube",
-            "--dataset.push_to_hub=false",
-            "--play_sounds=false",
+            *dataset_args("local/servo_demo", root, 2, 18),
         ],
         cli_env,
         tmp_path,
