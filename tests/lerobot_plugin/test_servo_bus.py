@@ -66,7 +66,7 @@ def test_the_motors_receive_a_smooth_stream_at_the_output_rate_that_comes_to_res
         sent = _drive(robot, 4.0)
         time.sleep(1.5)  # no send_action: the watchdog's stall
         resumed = time.perf_counter()
-        again = _drive(robot, 1.5)  # the actions come back: planned from the rest position
+        again = _drive(robot, 2.5)  # the actions come back: planned from the rest position
         stats = robot.servo_stats()
     finally:
         robot.disconnect()
@@ -106,7 +106,9 @@ def test_the_motors_receive_a_smooth_stream_at_the_output_rate_that_comes_to_res
     assert stats["watchdog_stops"] <= 1
     assert rest_at <= stall + stop_s + dt, (rest_at - stall, stop_s)
     assert rest_at < resumed - 0.5  # and it held until the actions came back
-    assert np.ptp(q[t > resumed + 0.5][:, 0]) > 0.3  # which it followed again (C2 across: checked above)
+    # which it followed again (C2 across: checked above): more than half a period of the sine after the first
+    # 0.5 s (a CI run at load 5 measured 0.28 rad over the 1 s this window had before)
+    assert np.ptp(q[t > resumed + 0.5][:, 0]) > 0.4
 
 
 def test_disconnect_while_moving_stops_the_servo_before_the_robot_disconnects(tmp_path):
