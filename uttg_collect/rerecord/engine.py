@@ -1,0 +1,156 @@
+"""Run the shards on datatrove and merge them: locally (processes) or as a SLURM job array.
+
+Local: ``LocalPipelineExecutor`` runs ``tasks`` tasks, ``workers`` at a time, in a thread of the launcher,
+while the launcher's tqdm bar counts the episodes every task has finished (``work_dir/progress/``); then the
+launcher merges. SLURM: one array job of ``tasks`` tasks and a merge job that waits for it; the command
+returns once they are submitted. Either way a re-run skips the finished tasks (datatrove's completion markers
+and the shards' ``shard.json``) and, when the merged dataset is there, the merge.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+import threading
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from uttg_collect.rerecord.errors import MergeError, RerecordInputError
+from uttg_collect.rerecord.plan import RerecordPlan
+from uttg_collect.rerecord.shard import ShardSummary, load_summary, progress_total
+from uttg_collect.settings.engine import EngineSettings
+
+logger = logging.getLogger(__name__)
+
+PLAN_FILE = "plan.json"
+
+
+def make_executor(pipeline: list, tasks: int, engine: EngineSettings, logging_dir: Path, depends: Any = None):
+    """datatrove's executor for ``pipeline`` on ``engine`` (see module docstring)."""
+    if engine.executor == "slurm":
+        from datatrove.executor import SlurmPipelineExecutor
+
+        slurm = engine.slurm
+        return SlurmPipelineExecutor(
+            pipeline=pipeline,
+            tasks=tasks,
+            workers=engine.workers,
+            time=slurm.time,
+            partition=str(slurm.partition),
+            cpus_per_task=slurm.cpus_per_task,
+            mem_per_cpu_gb=slurm.mem_per_cpu_gb,
+            qos=slurm.qos,
+            job_name=slurm.job_name,
+            venv_path=slurm.venv_path or sys.prefix,
+            env_command=slurm.env_command,
+            logging_dir=str(logging_dir),
+            depends=depends,
+        )
+    from datatrove.executor import LocalPipelineExecutor
+
+    return LocalPipelineExecutor(
+        pipeline=pipeline,
+        tasks=tasks,
+        workers=min(engine.workers, tasks),
+        logging_dir=str(logging_dir),
+        depends=depends,
+    )
+
+
+def run_with_progress(executor: Any, total: int, count: Any, desc: str, progress: bool) -> None:
+    """``executor.run()`` in a thread; a tqdm bar of ``count()`` (work done by all tasks) meanwhile."""
+    from tqdm import tqdm
+
+    errors: list[BaseException] = []
+
+    def target() -> None:
+        try:
+            executor.run()
+        except BaseException as err:  # noqa: BLE001 - raised again in the launcher's thread
+            errors.append(err)
+
+    thread = threading.Thread(target=target, name="datatrove", daemon=True)
+    thread.start()
+    with tqdm(total=total, desc=desc, unit="episode", disable=not progress, dynamic_ncols=True) as bar:
+        while thread.is_alive():
+            thread.join(timeout=0.5)
+            bar.update(min(count(), total) - bar.n)
+        bar.update(min(count(), total) - bar.n)
+    if errors:
+        raise errors[0]
+
+
+def check_work_dir(plan: RerecordPlan) -> None:
+    """The work dir belongs to this plan (a re-run resumes it) or is new; another plan's is refused."""
+    work = Path(plan.work_dir)
+    path = work / PLAN_FILE
+    mine = json.loads(json.dumps(asdict(plan), default=str))
+    if path.is_file():
+        theirs = json.loads(path.read_text(encoding="utf-8"))
+        if theirs != mine:
+            changed = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+            raise RerecordInputError(
+                f"{work} holds a re-record with other settings ({', '.join(changed)} differ); use the same "
+                "flags to resume it, or delete it / choose another --dataset.root"
+            )
+        return
+    from uttg_collect.dataset.episode_store import write_json
+
+    work.mkdir(parents=True, exist_ok=True)
+    write_json(path, mine)
+
+
+@dataclass
+class RunResult:
+    root: Path | None
+    shards: list[ShardSummary]
+    merged_now: bool
+    submitted: bool = False
+
+
+def merged(plan: RerecordPlan) -> bool:
+    from uttg_collect.dataset.episode_store import uttg_dir
+    from uttg_collect.rerecord.merge import RERECORD_FILE
+
+    return (uttg_dir(Path(plan.root)) / RERECORD_FILE).is_file()
+
+
+def shard_summaries(plan: RerecordPlan) -> list[ShardSummary]:
+    out = []
+    for rank in range(plan.tasks):
+        summary = load_summary(plan, rank)
+        if summary is None:
+            raise MergeError(f"shard {rank} is not finished ({plan.shard_root(rank)}); re-run the same command")
+        out.append(summary)
+    return out
+
+
+def finish(plan: RerecordPlan) -> RunResult:
+    """Merge the finished shards unless the merged dataset is there already."""
+    from uttg_collect.rerecord.merge import merge_shards
+
+    shards = shard_summaries(plan)
+    if merged(plan):
+        return RunResult(Path(plan.root), shards, merged_now=False)
+    return RunResult(merge_shards(plan, shards), shards, merged_now=True)
+
+
+def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) -> RunResult:
+    """Re-record ``plan`` on ``engine`` (see module docstring)."""
+    from uttg_collect.rerecord.datatrove_step import MergeStep, RerecordShardStep
+    from uttg_collect.rerecord.threads import single_threaded_env
+
+    single_threaded_env()
+    check_work_dir(plan)
+    logs = Path(plan.work_dir) / "datatrove"
+    shards = make_executor([RerecordShardStep(plan)], plan.tasks, engine, logs / "shards")
+    if engine.executor == "slurm":
+        make_executor([MergeStep(plan)], 1, engine, logs / "merge", depends=shards).run()
+        return RunResult(None, [], merged_now=False, submitted=True)
+    started = time.perf_counter()
+    run_with_progress(shards, len(plan.episodes), lambda: progress_total(plan.work_dir), "re-record", progress)
+    logger.info("all %d task(s) finished in %.1f s", plan.tasks, time.perf_counter() - started)
+    return finish(plan)
