@@ -55,7 +55,7 @@ def parse_config(argv: list[str]):
         raise ConfigError(f"invalid configuration: {' '.join(str(err).split())}") from None
 
 
-def _check_input(cfg, reader) -> None:
+def _check_input(cfg, reader, episodes: tuple[int, ...]) -> None:
     """The first readable episode fits the target robot (a joint width mismatch fails every episode)."""
     from uttg_collect.errors import ConfigError
     from uttg_collect.kinematics import load_robot
@@ -65,7 +65,7 @@ def _check_input(cfg, reader) -> None:
         load_robot(cfg.input.source_robot)  # a KinematicsError (exit 2) for an unknown robot
         return
     width = len(load_robot(cfg.robot).action_names)
-    for index in cfg.input.episodes or range(len(reader)):
+    for index in episodes:
         try:
             rows = reader.read(index).rows
         except SourceEpisodeError:
@@ -93,8 +93,8 @@ def run(cfg) -> int:
     inp = cfg.input
     try:
         reader = open_input(InputSpec(inp.path, inp.repo_id, inp.root, inp.rate_hz, inp.source_robot))
-        _check_input(cfg, reader)
         plan = resolve(cfg, len(reader))
+        _check_input(cfg, reader, plan.episodes)
     except (ConfigError, RerecordInputError, KinematicsError) as err:
         return fail(PROG, err)
     logger.info(

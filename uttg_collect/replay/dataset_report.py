@@ -7,6 +7,7 @@ file and the episode, the episode is flagged, and the evaluation goes on with th
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -173,22 +174,15 @@ def _check_videos(dataset: RecordedDataset, index: int, expected: int) -> tuple[
     return counts, problems
 
 
-def evaluate_dataset(
-    dataset: RecordedDataset | str | Path,
-    rules: FlagRules | None = None,
-    check_videos: bool = True,
-    progress: bool = False,
-) -> DatasetReport:
-    """Figures and flags of every episode (a path raises :class:`NotADatasetError` for a non-dataset)."""
+def episode_qualities(
+    dataset: RecordedDataset, indices: Sequence[int], check_videos: bool, notes: set[str], progress: bool = False
+) -> list[EpisodeQuality]:
+    """The figures of episodes ``indices`` (an unreadable one is reported and marked, the others go on)."""
     from tqdm import tqdm
 
-    rules = rules or FlagRules()
-    if not isinstance(dataset, RecordedDataset):
-        dataset = RecordedDataset(dataset)
-    notes: set[str] = set()
     layout = action_layout(dataset.robot_type, dataset.action_names)
     episodes: list[EpisodeQuality] = []
-    for index in tqdm(range(dataset.num_episodes), desc="episodes", unit="episode", disable=not progress):
+    for index in tqdm(indices, desc="episodes", unit="episode", disable=not progress):
         record, problems = _read_record(dataset, index, notes)
         limits = record.limits() if record is not None else None
         try:
@@ -210,6 +204,17 @@ def evaluate_dataset(
             quality.figures["video_frames"] = counts
             quality.problems.extend(video_problems)
         episodes.append(quality)
+    return episodes
+
+
+def build_report(
+    dataset: RecordedDataset,
+    episodes: list[EpisodeQuality],
+    rules: FlagRules,
+    check_videos: bool,
+    notes: set[str],
+) -> DatasetReport:
+    """Flags over all episodes (robust scales need them all) and the report."""
     if not check_videos:
         notes.add("Videos were not decoded (--skip-video-check).")
     flags, scales = flag_episodes(episodes, rules)
@@ -220,10 +225,25 @@ def evaluate_dataset(
         fps=dataset.fps,
         robot=dataset.robot_type,
         num_episodes=dataset.num_episodes,
-        layout=layout,
+        layout=action_layout(dataset.robot_type, dataset.action_names),
         episodes=episodes,
         flags=flags,
         scales=scales,
         rules=rules,
         notes=sorted(notes),
     )
+
+
+def evaluate_dataset(
+    dataset: RecordedDataset | str | Path,
+    rules: FlagRules | None = None,
+    check_videos: bool = True,
+    progress: bool = False,
+) -> DatasetReport:
+    """Figures and flags of every episode (a path raises :class:`NotADatasetError` for a non-dataset)."""
+    rules = rules or FlagRules()
+    if not isinstance(dataset, RecordedDataset):
+        dataset = RecordedDataset(dataset)
+    notes: set[str] = set()
+    episodes = episode_qualities(dataset, range(dataset.num_episodes), check_videos, notes, progress)
+    return build_report(dataset, episodes, rules, check_videos, notes)

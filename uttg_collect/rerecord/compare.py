@@ -3,7 +3,9 @@
 Compared: every column of the frames (``data/``; videos are not decoded), the episode metadata except where
 the files are (``data/``, ``videos/``, ``meta/episodes/`` chunk and file indices, video timestamps), the tasks,
 and the UTTG records (JSON and arrays) except what measures the computer, not the recording: ``timing``
-(wall time, real-time factor) and ``rerecord.shard`` (which task recorded the episode).
+(wall time, real-time factor) and ``rerecord.shard`` (which task recorded the episode). One tolerance: the
+quantiles of the global ``index`` column (``stats/index/q*``) may differ in the last bit, because LeRobot's
+``aggregate_datasets`` shifts a shard's quantiles by the episode's offset instead of computing them again.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import numpy as np
 #: UTTG record keys that differ between runs of the same recording (wall time, the task that recorded it)
 VOLATILE = ("timing",)
 LOCATION_PREFIXES = ("data/", "videos/", "meta/episodes/")
+#: episode statistics shifted by the merge (float rounding, see module docstring)
+SHIFTED_STATS = "stats/index/"
 
 
 def _table(root: Path, folder: str) -> Any:
@@ -40,7 +44,9 @@ def _episodes(root: Path) -> list[dict[str, Any]]:
     return [{k: v for k, v in r.items() if not k.startswith(LOCATION_PREFIXES)} for r in rows]
 
 
-def _same(a: Any, b: Any) -> bool:
+def _same(a: Any, b: Any, key: str = "") -> bool:
+    if key.startswith(SHIFTED_STATS) and a is not None and b is not None:
+        return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), rtol=1e-12, atol=0))
     try:
         return bool(np.array_equal(np.asarray(a, dtype=object), np.asarray(b, dtype=object)))
     except ValueError:  # ragged
@@ -81,7 +87,7 @@ def compare_datasets(a: str | Path, b: str | Path) -> list[str]:
     if len(ea) != len(eb):
         out.append(f"{len(ea)} vs {len(eb)} episodes")
     for ra, rb in zip(ea, eb, strict=False):
-        keys = sorted(k for k in set(ra) | set(rb) if not _same(ra.get(k), rb.get(k)))
+        keys = sorted(k for k in set(ra) | set(rb) if not _same(ra.get(k), rb.get(k), k))
         if keys:
             out.append(f"episode {ra.get('episode_index')}: metadata differs in {keys}")
     ia, ib = list_episode_records(a), list_episode_records(b)

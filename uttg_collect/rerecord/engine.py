@@ -148,6 +148,8 @@ def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) 
     logs = Path(plan.work_dir) / "datatrove"
     shards = make_executor([RerecordShardStep(plan)], plan.tasks, engine, logs / "shards")
     if engine.executor == "slurm":
+        if all(load_summary(plan, rank) is not None for rank in range(plan.tasks)):
+            return finish(plan)  # the jobs are done (the merge job may be too): summary, merge if needed
         make_executor([MergeStep(plan)], 1, engine, logs / "merge", depends=shards).run()
         return RunResult(None, [], merged_now=False, submitted=True)
     started = time.perf_counter()

@@ -1,0 +1,74 @@
+"""``uttg-rerecord`` end to end on the small inputs: sharded runs equal the one-task run, resume, bad episodes.
+
+Slow (worker processes import the whole stack, each episode builds its simulation): ~1-2 min on 2 cores.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.rerecord.conftest import EPISODES
+
+pytestmark = pytest.mark.slow
+
+COMMON = ["--no-video", "--progress", "false", "--log_level", "WARNING", "--dataset.episode_time_s", "1"]
+
+
+def _rerecord(argv: list[str]) -> int:
+    from uttg_collect.cli.rerecord import main
+
+    return main([*argv, *COMMON])
+
+
+def _provenance(root: Path) -> dict:
+    return json.loads((root / "meta" / "uttg" / "rerecord.json").read_text())
+
+
+def test_two_and_four_tasks_merge_to_the_one_task_dataset(joint_npz: Path, tmp_path: Path, capsys):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from uttg_collect.rerecord.compare import compare_datasets
+
+    roots = {}
+    for workers, tasks in ((1, 1), (2, 2), (2, 4)):
+        root = roots[tasks] = tmp_path / f"t{tasks}"
+        argv = ["--input.path", str(joint_npz), "--dataset.root", str(root)]
+        assert _rerecord([*argv, "--engine.workers", str(workers), "--engine.tasks", str(tasks)]) == 0
+    out = capsys.readouterr().out
+    assert "task  episodes" in out and "merged" in out
+    for tasks in (2, 4):
+        assert compare_datasets(roots[1], roots[tasks]) == []
+    ds = LeRobotDataset("local/x", root=roots[4], video_backend="pyav")
+    assert ds.meta.total_episodes == EPISODES
+    record = json.loads((roots[4] / "meta" / "uttg" / "episodes" / "episode_000002.json").read_text())
+    assert record["rerecord"]["source_episode"] == 2 and record["rerecord"]["seed"] == 2
+    assert [e["source_episode"] for e in _provenance(roots[4])["episodes"]] == list(range(EPISODES))
+    # a re-run resumes: every shard and the merge are done, nothing is recorded again
+    shard = roots[4].with_name("t4.work") / "shards" / "shard_00000.shard.json"
+    before = shard.stat().st_mtime_ns
+    argv = ["--input.path", str(joint_npz), "--dataset.root", str(roots[4])]
+    assert _rerecord([*argv, "--engine.workers", "2", "--engine.tasks", "4"]) == 0
+    assert shard.stat().st_mtime_ns == before
+    assert "nothing left to do" in capsys.readouterr().out
+    # ... but not with other settings
+    assert _rerecord([*argv, "--engine.workers", "2", "--engine.tasks", "3"]) == 2
+
+
+def test_a_plain_dataset_with_a_damaged_episode(damaged_dataset: Path, tmp_path: Path, capsys):
+    from uttg_collect.replay.dataset import RecordedDataset
+
+    root = tmp_path / "out"
+    argv = ["--input.root", str(damaged_dataset), "--dataset.root", str(root), "--engine.workers", "2"]
+    assert _rerecord(argv) == 1  # one source episode could not be re-recorded
+    out = capsys.readouterr().out
+    assert "source episode 1: FAILED" in out
+    prov = _provenance(root)
+    assert [e["source_episode"] for e in prov["episodes"]] == [0, 2]
+    assert [f["source_episode"] for f in prov["failed"]] == [1]
+    assert RecordedDataset(root).num_episodes == 2
+    # the home pose barely moved: the transfer-cube task fails, and every such episode is flagged, not dropped
+    assert set(prov["flagged"]) == {"0", "1"}
+    assert "flagged: failed the task" in out
