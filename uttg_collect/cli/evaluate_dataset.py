@@ -2,6 +2,8 @@
 
     uttg-evaluate dataset --root outputs/datasets/NAME --out reports/NAME
     uttg-evaluate dataset --root DIR --out reports/NAME --drop-flagged outputs/datasets/NAME_clean
+    uttg-evaluate dataset --root DIR --out reports/NAME --workers 2          # 2 processes (datatrove)
+    uttg-evaluate dataset --root DIR --out reports/NAME --executor slurm --slurm-partition cpu --tasks 32
 
 Writes ``report.md``, ``report.json`` and PNGs into ``--out``. Exit code 0 when every episode was readable,
 1 when some were not (the report still covers the others), 2 for a root that is not a dataset or bad flags.
@@ -41,6 +43,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     parser.add_argument("--keep-failed", action="store_true", help="do not flag episodes that failed the task")
     parser.add_argument("--skip-video-check", action="store_true", help="do not decode the videos")
+    engine = parser.add_argument_group("sharding (datatrove; see docs/rerecord.md)")
+    engine.add_argument("--workers", type=int, default=1, help="tasks at the same time (default 1: no sharding)")
+    engine.add_argument("--tasks", type=int, default=None, help="shards of episodes (default: --workers)")
+    engine.add_argument("--executor", choices=("local", "slurm"), default="local", help="local processes or SLURM")
+    engine.add_argument("--slurm-partition", default=None, help="SLURM partition (--executor slurm)")
+    engine.add_argument("--slurm-time", default="02:00:00", help="SLURM time limit per task")
     parser.add_argument(
         "--progress", action=argparse.BooleanOptionalAction, default=True, help="progress bar (only on a terminal)"
     )
@@ -55,21 +63,44 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from uttg_collect.cli.common import fail
+    from uttg_collect.errors import ConfigError
     from uttg_collect.replay.dataset import RecordedDataset
     from uttg_collect.replay.dataset_report import evaluate_dataset
     from uttg_collect.replay.errors import ReplayError
     from uttg_collect.replay.filtered_copy import FilteredCopyError, write_filtered_copy
     from uttg_collect.replay.outliers import FlagRules
     from uttg_collect.replay.report_files import write_report
+    from uttg_collect.settings.engine import EngineSettings, SlurmSettings
 
     if not (math.isfinite(args.z_threshold) and args.z_threshold > 0):
         return fail("uttg-evaluate dataset", f"--z-threshold must be a number > 0, got {args.z_threshold}")
     rules = FlagRules(z_threshold=args.z_threshold, flag_failed=not args.keep_failed)
     try:
-        dataset = RecordedDataset(args.root)
-        report = evaluate_dataset(
-            dataset, rules, check_videos=not args.skip_video_check, progress=args.progress and sys.stderr.isatty()
+        engine = EngineSettings(
+            executor=args.executor,
+            workers=args.workers,
+            tasks=args.tasks,
+            slurm=SlurmSettings(partition=args.slurm_partition, time=args.slurm_time, job_name="uttg-evaluate"),
         )
+    except ConfigError as err:
+        return fail(
+            "uttg-evaluate dataset", str(err).replace("--engine.", "--").replace("slurm.partition", "slurm-partition")
+        )
+    progress = args.progress and sys.stderr.isatty()
+    try:
+        dataset = RecordedDataset(args.root)
+        if args.workers == 1 and args.tasks is None and args.executor == "local":
+            report = evaluate_dataset(dataset, rules, check_videos=not args.skip_video_check, progress=progress)
+        else:
+            from uttg_collect.replay.sharded_report import evaluate_dataset_sharded
+
+            sharded = evaluate_dataset_sharded(
+                dataset, rules, engine, args.out / "shards", not args.skip_video_check, progress
+            )
+            if sharded is None:
+                print(f"Submitted to SLURM (logs in {args.out / 'shards'}); run the same command again for the report")
+                return 0
+            report = sharded
     except ReplayError as err:
         return fail("uttg-evaluate dataset", err)
     drop_hint = None

@@ -11,76 +11,20 @@ from __future__ import annotations
 
 import json
 import logging
-import sys
-import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
 
+from uttg_collect.distributed.executors import make_executor, run_with_progress
+from uttg_collect.distributed.progress import progress_total
 from uttg_collect.rerecord.errors import MergeError, RerecordInputError
 from uttg_collect.rerecord.plan import RerecordPlan
-from uttg_collect.rerecord.shard import ShardSummary, load_summary, progress_total
+from uttg_collect.rerecord.shard import ShardSummary, load_summary
 from uttg_collect.settings.engine import EngineSettings
 
 logger = logging.getLogger(__name__)
 
 PLAN_FILE = "plan.json"
-
-
-def make_executor(pipeline: list, tasks: int, engine: EngineSettings, logging_dir: Path, depends: Any = None):
-    """datatrove's executor for ``pipeline`` on ``engine`` (see module docstring)."""
-    if engine.executor == "slurm":
-        from datatrove.executor import SlurmPipelineExecutor
-
-        slurm = engine.slurm
-        return SlurmPipelineExecutor(
-            pipeline=pipeline,
-            tasks=tasks,
-            workers=engine.workers,
-            time=slurm.time,
-            partition=str(slurm.partition),
-            cpus_per_task=slurm.cpus_per_task,
-            mem_per_cpu_gb=slurm.mem_per_cpu_gb,
-            qos=slurm.qos,
-            job_name=slurm.job_name,
-            venv_path=slurm.venv_path or sys.prefix,
-            env_command=slurm.env_command,
-            logging_dir=str(logging_dir),
-            depends=depends,
-        )
-    from datatrove.executor import LocalPipelineExecutor
-
-    return LocalPipelineExecutor(
-        pipeline=pipeline,
-        tasks=tasks,
-        workers=min(engine.workers, tasks),
-        logging_dir=str(logging_dir),
-        depends=depends,
-    )
-
-
-def run_with_progress(executor: Any, total: int, count: Any, desc: str, progress: bool) -> None:
-    """``executor.run()`` in a thread; a tqdm bar of ``count()`` (work done by all tasks) meanwhile."""
-    from tqdm import tqdm
-
-    errors: list[BaseException] = []
-
-    def target() -> None:
-        try:
-            executor.run()
-        except BaseException as err:  # noqa: BLE001 - raised again in the launcher's thread
-            errors.append(err)
-
-    thread = threading.Thread(target=target, name="datatrove", daemon=True)
-    thread.start()
-    with tqdm(total=total, desc=desc, unit="episode", disable=not progress, dynamic_ncols=True) as bar:
-        while thread.is_alive():
-            thread.join(timeout=0.5)
-            bar.update(min(count(), total) - bar.n)
-        bar.update(min(count(), total) - bar.n)
-    if errors:
-        raise errors[0]
 
 
 def check_work_dir(plan: RerecordPlan) -> None:

@@ -15,13 +15,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from uttg_collect.distributed.progress import write_progress
 from uttg_collect.rerecord.episode import EpisodeRow
 from uttg_collect.rerecord.plan import RerecordPlan
 
 logger = logging.getLogger(__name__)
 
 DONE_FILE = "shard.json"
-PROGRESS_DIR = "progress"
 
 
 @dataclass
@@ -64,23 +64,6 @@ def load_summary(plan: RerecordPlan, rank: int) -> ShardSummary | None:
         return None
 
 
-def _progress(plan: RerecordPlan, rank: int, done: int) -> None:
-    """Episodes done by task ``rank`` so far (the launcher's progress bar sums these files)."""
-    from uttg_collect.dataset.episode_store import write_atomic
-
-    write_atomic(Path(plan.work_dir) / PROGRESS_DIR / f"{rank:05d}", str(done).encode())
-
-
-def progress_total(work_dir: str | Path) -> int:
-    total = 0
-    for path in (Path(work_dir) / PROGRESS_DIR).glob("[0-9]*"):
-        try:
-            total += int(path.read_text() or 0)
-        except (OSError, ValueError):
-            continue
-    return total
-
-
 def rerecord_shard(plan: RerecordPlan, rank: int) -> ShardSummary:
     """Record task ``rank``'s episodes (see module docstring); returns the shard's summary."""
     finished = load_summary(plan, rank)
@@ -103,7 +86,7 @@ def rerecord_shard(plan: RerecordPlan, rank: int) -> ShardSummary:
     root.parent.mkdir(parents=True, exist_ok=True)
     summary = ShardSummary(rank, str(root))
     episodes = plan.shard(rank)
-    _progress(plan, rank, 0)
+    write_progress(plan.work_dir, rank, 0)
     reader = open_input(plan.input)
     robot = load_robot(plan.robot)
     spec = DatasetSpec(
@@ -140,7 +123,7 @@ def rerecord_shard(plan: RerecordPlan, rank: int) -> ShardSummary:
                 recorder.discard_episode()
                 row = EpisodeRow(index, failed=True, error=f"{type(err).__name__}: {' '.join(str(err).split())}")
             summary.rows.append(row)
-            _progress(plan, rank, done)
+            write_progress(plan.work_dir, rank, done)
     finally:
         if recorder is not None:
             recorder.close()
