@@ -1,7 +1,7 @@
 """Small inputs for the re-record tests, made here (no shared data): a joint stream and a plain LeRobot dataset.
 
-The stream: 3 ALOHA episodes of 0.6 s at 50 Hz, the home pose with the right arm's waist moving a little.
-The plain dataset: the same 3 episodes written as LeRobot frames (``observation.state``, ``action``) with no
+The stream: 4 ALOHA episodes of 0.6 s at 50 Hz, the home pose with the right arm's waist moving a little.
+The plain dataset: the same 4 episodes written as LeRobot frames (``observation.state``, ``action``) with no
 ``meta/uttg/`` records, one data file per episode, so one file can be damaged on its own.
 """
 
@@ -18,7 +18,7 @@ import pytest
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 FPS = 50
-EPISODES = 3
+EPISODES = 4
 FRAMES = 30
 
 

@@ -54,7 +54,7 @@ def test_two_and_four_tasks_merge_to_the_one_task_dataset(joint_npz: Path, tmp_p
     assert shard.stat().st_mtime_ns == before
     assert "nothing left to do" in capsys.readouterr().out
     # ... but not with other settings
-    assert _rerecord([*argv, "--engine.workers", "2", "--engine.tasks", "3"]) == 2
+    assert _rerecord([*argv, "--engine.workers", "2", "--engine.tasks", "2"]) == 2
 
 
 def test_a_plain_dataset_with_a_damaged_episode(damaged_dataset: Path, tmp_path: Path, capsys):
@@ -66,9 +66,9 @@ def test_a_plain_dataset_with_a_damaged_episode(damaged_dataset: Path, tmp_path:
     out = capsys.readouterr().out
     assert "source episode 1: FAILED" in out
     prov = _provenance(root)
-    assert [e["source_episode"] for e in prov["episodes"]] == [0, 2]
+    assert [e["source_episode"] for e in prov["episodes"]] == [0, 2, 3]
     assert [f["source_episode"] for f in prov["failed"]] == [1]
-    assert RecordedDataset(root).num_episodes == 2
+    assert RecordedDataset(root).num_episodes == 3
     # the home pose barely moved: the transfer-cube task fails, and every such episode is flagged, not dropped
-    assert set(prov["flagged"]) == {"0", "1"}
+    assert set(prov["flagged"]) == {"0", "1", "2"}
     assert "flagged: failed the task" in out
