@@ -72,3 +72,15 @@ def test_a_plain_dataset_with_a_damaged_episode(damaged_dataset: Path, tmp_path:
     # the home pose barely moved: the transfer-cube task fails, and every such episode is flagged, not dropped
     assert set(prov["flagged"]) == {"0", "1", "2"}
     assert "flagged: failed the task" in out
+
+
+def test_evaluate_dataset_sharded_gives_the_same_report(plain_dataset: Path, tmp_path: Path):
+    from uttg_collect.cli.evaluate import main
+
+    reports = []
+    for name, extra in (("one", []), ("two", ["--workers", "2"]), ("four", ["--workers", "2", "--tasks", "4"])):
+        out = tmp_path / name
+        assert main(["dataset", "--root", str(plain_dataset), "--out", str(out), "--no-progress", *extra]) == 0
+        reports.append(json.loads((out / "report.json").read_text()))
+    assert reports[0] == reports[1] == reports[2]
+    assert reports[0]["summary"]["episodes"] == EPISODES

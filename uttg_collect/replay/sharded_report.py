@@ -57,6 +57,10 @@ def evaluate_dataset_sharded(
         if engine.executor == "slurm":
             executor.run()
             return None
+        if min(engine.workers, job.tasks) > 1:
+            from uttg_collect.distributed.warm import preload_in_forkserver
+
+            preload_in_forkserver()
         run_with_progress(executor, job.num_episodes, lambda: progress_total(work_dir), "evaluate", progress)
         shards = [load_shard(job, rank) for rank in range(job.tasks)]
     episodes, notes = [], set()

@@ -4,7 +4,7 @@ Compared: every column of the frames (``data/``; videos are not decoded), the ep
 the files are (``data/``, ``videos/``, ``meta/episodes/`` chunk and file indices, video timestamps), the tasks,
 and the UTTG records (JSON and arrays) except what measures the computer, not the recording: ``timing``
 (wall time, real-time factor) and ``rerecord.shard`` (which task recorded the episode). One tolerance: the
-quantiles of the global ``index`` column (``stats/index/q*``) may differ in the last bit, because LeRobot's
+quantiles of the ``index`` and ``episode_index`` columns (``stats/index/q*``, ``stats/episode_index/q*``) may differ in the last bit, because LeRobot's
 ``aggregate_datasets`` shifts a shard's quantiles by the episode's offset instead of computing them again.
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 VOLATILE = ("timing",)
 LOCATION_PREFIXES = ("data/", "videos/", "meta/episodes/")
 #: episode statistics shifted by the merge (float rounding, see module docstring)
-SHIFTED_STATS = "stats/index/"
+SHIFTED_STATS = ("stats/index/", "stats/episode_index/")
 
 
 def _table(root: Path, folder: str) -> Any:

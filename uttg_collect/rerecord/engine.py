@@ -97,6 +97,11 @@ def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) 
         make_executor([MergeStep(plan)], 1, engine, logs / "merge", depends=shards).run()
         return RunResult(None, [], merged_now=False, submitted=True)
     started = time.perf_counter()
+    if min(engine.workers, plan.tasks) > 1:  # worker processes: warm them, and the launcher meanwhile
+        from uttg_collect.distributed.warm import import_in_background, preload_in_forkserver
+
+        preload_in_forkserver()
+        import_in_background()
     run_with_progress(shards, len(plan.episodes), lambda: progress_total(plan.work_dir), "re-record", progress)
     logger.info("all %d task(s) finished in %.1f s", plan.tasks, time.perf_counter() - started)
     return finish(plan)
