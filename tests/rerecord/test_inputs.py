@@ -101,3 +101,20 @@ def test_retargeting_turns_joints_into_tcp_poses(joint_npz: Path):
     ep = prepared(open_input(spec).read(0), spec, "franka")
     assert ep.rows.kind == "poses" and ep.rows.poses is not None and ep.rows.poses.shape[1:] == (2, 4, 4)
     assert ep.rows.gripper is not None and ep.rows.gripper.shape[1] == 2 and ep.rate_hz == 25
+
+
+def test_the_slurm_executor_takes_the_same_step(tmp_path: Path):
+    import pickle
+
+    from datatrove.executor import SlurmPipelineExecutor
+
+    from uttg_collect.distributed.executors import make_executor
+    from uttg_collect.rerecord.datatrove_step import RerecordShardStep
+    from uttg_collect.settings.engine import SlurmSettings
+
+    step = RerecordShardStep(_plan(25, 8))
+    assert pickle.loads(pickle.dumps(step)).plan == step.plan  # what every task receives
+    engine = EngineSettings(executor="slurm", workers=4, tasks=8, slurm=SlurmSettings(partition="cpu"))
+    executor = make_executor([step], 8, engine, tmp_path / "logs")
+    assert isinstance(executor, SlurmPipelineExecutor)
+    assert executor.world_size == 8 and executor.partition == "cpu" and executor.workers == 4
