@@ -82,6 +82,7 @@ def test_bad_input_is_one_error(tmp_path: Path):
         (["--input.path", "{npz}", "--engine.executor", "ray"], "--engine.executor"),
         (["--input.path", "{npz}", "--robot", "franka"], "--input.source_robot"),
         (["--input.path", "{npz}", "--no_such_flag", "1"], "unrecognized"),
+        (["--input.repo_id", "nobody/nothing"], "--input.repo_id nobody/nothing"),  # offline, not in the cache
     ],
 )
 def test_cli_bad_input_exits_2_with_one_line(argv, message, joint_npz: Path, tmp_path: Path, capsys):
@@ -92,6 +93,17 @@ def test_cli_bad_input_exits_2_with_one_line(argv, message, joint_npz: Path, tmp
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("uttg-rerecord: ") and message in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+def test_an_existing_output_root_is_refused_before_any_work(joint_npz: Path, tmp_path: Path, capsys):
+    from uttg_collect.cli.rerecord import main
+
+    root = tmp_path / "taken"
+    root.mkdir()
+    (root / "x").write_text("someone's")
+    assert main(["--input.path", str(joint_npz), "--dataset.root", str(root), "--no-video"]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert not root.with_name("taken.work").exists()
 
 
 def test_retargeting_turns_joints_into_tcp_poses(joint_npz: Path):

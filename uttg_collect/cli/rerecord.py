@@ -81,15 +81,16 @@ def _check_input(cfg, reader, episodes: tuple[int, ...]) -> None:
 def run(cfg) -> int:
     from uttg_collect.cli.common import fail
     from uttg_collect.cli.rerecord_config import resolve
+    from uttg_collect.distributed.threads import single_threaded_env
     from uttg_collect.errors import ConfigError
     from uttg_collect.kinematics.errors import KinematicsError
-    from uttg_collect.rerecord.engine import rerecord
+    from uttg_collect.rerecord.engine import rerecord, warm_up
     from uttg_collect.rerecord.errors import MergeError, RerecordInputError
     from uttg_collect.rerecord.inputs import open_input
     from uttg_collect.rerecord.plan import InputSpec
-    from uttg_collect.rerecord.threads import single_threaded_env
 
     single_threaded_env()
+    warming = warm_up(cfg.engine, len(cfg.input.episodes or ()) or 2)  # overlaps reading the input
     inp = cfg.input
     try:
         reader = open_input(InputSpec(inp.path, inp.repo_id, inp.root, inp.rate_hz, inp.source_robot))
@@ -106,6 +107,8 @@ def run(cfg) -> int:
         cfg.engine.executor,
         cfg.engine.workers,
     )
+    if warming is not None:
+        warming.join()
     try:
         result = rerecord(plan, cfg.engine, progress=cfg.progress and sys.stderr.isatty())
     except RerecordInputError as err:

@@ -3,8 +3,9 @@
 Every worker needs LeRobot's dataset code (torch, ``datasets``: ~5 s of imports), MuJoCo and the pipeline.
 Imported in each worker that is the same wall time (in parallel), but the launcher also needs LeRobot for the
 merge, and that import would come after the workers: serial time that caps the speed-up. So the forkserver
-(one single-threaded process: forking it is safe) imports them while the launcher imports LeRobot in a
-thread, at the same time on two cores, and every worker starts with them loaded.
+(one single-threaded process: forking it is safe) is started first thing and imports them while the launcher
+imports LeRobot in a thread and reads its input, at the same time on two cores; every worker starts with them
+loaded. The launcher's thread is joined before datatrove forks anything from the launcher (its ``Manager``).
 """
 
 from __future__ import annotations
@@ -28,10 +29,12 @@ LAUNCHER_MODULES = ("lerobot.datasets.aggregate", "lerobot.datasets.lerobot_data
 
 
 def preload_in_forkserver(modules: tuple[str, ...] = WORKER_MODULES) -> None:
-    """Workers forked by datatrove's (``multiprocess``) forkserver start with ``modules`` imported."""
-    import multiprocess
+    """Start datatrove's (``multiprocess``) forkserver now, importing ``modules``: the workers it forks later
+    start with them (a no-op when it runs already)."""
+    from multiprocess import forkserver
 
-    multiprocess.get_context("forkserver").set_forkserver_preload(list(modules))
+    forkserver.set_forkserver_preload(list(modules))
+    forkserver.ensure_running()
 
 
 def import_in_background(modules: tuple[str, ...] = LAUNCHER_MODULES) -> threading.Thread:

@@ -64,7 +64,7 @@ class EvaluateShardStep(PipelineStep):
         self.job = job
 
     def run(self, data: DocumentsPipeline = None, rank: int = 0, world_size: int = 1) -> DocumentsPipeline:
-        from uttg_collect.rerecord.threads import single_threaded
+        from uttg_collect.distributed.threads import single_threaded
 
         single_threaded()
         evaluate_shard(self.job, rank)

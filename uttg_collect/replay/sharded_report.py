@@ -47,7 +47,7 @@ def evaluate_dataset_sharded(
     """The report, or None when the tasks were submitted to SLURM and are not finished yet."""
     from uttg_collect.distributed.executors import make_executor, run_with_progress
     from uttg_collect.distributed.progress import progress_total
-    from uttg_collect.rerecord.threads import single_threaded_env
+    from uttg_collect.distributed.threads import single_threaded_env
 
     single_threaded_env()
     job = _job(dataset, engine, check_videos, work_dir)

@@ -6,6 +6,8 @@
 - :mod:`.episode`: one source episode -> one new episode, through ``run_episode`` and the dataset writer
 - :mod:`.shard`: one task's share of the episodes into its own LeRobot dataset (resumable, atomic marker)
 - :mod:`.merge`: the shards -> one dataset with LeRobot's ``aggregate_datasets``, plus the UTTG records
-- :mod:`.datatrove_step`, :mod:`.engine`: the shards on datatrove (local processes or SLURM)
+- :mod:`.datatrove_step`, :mod:`.engine`: the shards on datatrove (local processes or SLURM; the executors
+  themselves are in :mod:`uttg_collect.distributed`)
+- :mod:`.summary`: the end-of-run table
 - :mod:`.compare`: frame-for-frame equality of two datasets (the sharding check)
 """

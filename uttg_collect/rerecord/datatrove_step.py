@@ -22,8 +22,8 @@ class RerecordShardStep(PipelineStep):
         self.plan = plan
 
     def run(self, data: DocumentsPipeline = None, rank: int = 0, world_size: int = 1) -> DocumentsPipeline:
+        from uttg_collect.distributed.threads import single_threaded
         from uttg_collect.rerecord.shard import rerecord_shard
-        from uttg_collect.rerecord.threads import single_threaded
 
         single_threaded()
         summary = rerecord_shard(self.plan, rank)

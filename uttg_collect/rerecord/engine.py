@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -82,12 +83,30 @@ def finish(plan: RerecordPlan) -> RunResult:
     return RunResult(merge_shards(plan, shards), shards, merged_now=True)
 
 
+def warm_up(engine: EngineSettings, tasks: int) -> threading.Thread | None:
+    """With worker processes: start the warm forkserver and the launcher's imports (join the thread before
+    :func:`rerecord`); call it as early as possible, see :mod:`uttg_collect.distributed.warm`."""
+    if engine.executor != "local" or min(engine.workers, tasks) < 2:
+        return None
+    from uttg_collect.distributed.threads import single_threaded_env
+    from uttg_collect.distributed.warm import import_in_background, preload_in_forkserver
+
+    single_threaded_env()  # before the forkserver starts: it and its workers inherit them
+    preload_in_forkserver()
+    return import_in_background()
+
+
 def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) -> RunResult:
     """Re-record ``plan`` on ``engine`` (see module docstring)."""
+    from uttg_collect.distributed.threads import single_threaded_env
     from uttg_collect.rerecord.datatrove_step import MergeStep, RerecordShardStep
-    from uttg_collect.rerecord.threads import single_threaded_env
 
     single_threaded_env()
+    root = Path(plan.root)
+    if root.exists() and (not root.is_dir() or any(root.iterdir())) and not merged(plan):
+        raise RerecordInputError(
+            f"--dataset.root {root} already exists and is not this re-record's result; choose another --dataset.root"
+        )
     check_work_dir(plan)
     logs = Path(plan.work_dir) / "datatrove"
     shards = make_executor([RerecordShardStep(plan)], plan.tasks, engine, logs / "shards")
@@ -97,11 +116,9 @@ def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) 
         make_executor([MergeStep(plan)], 1, engine, logs / "merge", depends=shards).run()
         return RunResult(None, [], merged_now=False, submitted=True)
     started = time.perf_counter()
-    if min(engine.workers, plan.tasks) > 1:  # worker processes: warm them, and the launcher meanwhile
-        from uttg_collect.distributed.warm import import_in_background, preload_in_forkserver
-
-        preload_in_forkserver()
-        import_in_background()
+    warming = warm_up(engine, plan.tasks)  # started earlier by the CLI: then only joined here
+    if warming is not None:
+        warming.join()
     run_with_progress(shards, len(plan.episodes), lambda: progress_total(plan.work_dir), "re-record", progress)
     logger.info("all %d task(s) finished in %.1f s", plan.tasks, time.perf_counter() - started)
     return finish(plan)

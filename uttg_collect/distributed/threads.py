@@ -1,6 +1,6 @@
 """One math thread per worker process: N workers on N cores must not each start a pool of N threads.
 
-Light on purpose (no numpy import): the launcher sets these before anything starts a thread pool, and the
+Light on purpose (no numpy import): a launcher sets these before anything starts a thread pool, and the
 worker processes inherit them.
 """
 
