@@ -90,7 +90,7 @@ def run(cfg) -> int:
     from uttg_collect.rerecord.plan import InputSpec
 
     single_threaded_env()
-    warming = warm_up(cfg.engine, len(cfg.input.episodes or ()) or 2)  # overlaps reading the input
+    warm_up(cfg.engine, len(cfg.input.episodes or ()) or 2)  # its imports overlap reading the input
     inp = cfg.input
     try:
         reader = open_input(InputSpec(inp.path, inp.repo_id, inp.root, inp.rate_hz, inp.source_robot))
@@ -107,8 +107,6 @@ def run(cfg) -> int:
         cfg.engine.executor,
         cfg.engine.workers,
     )
-    if warming is not None:
-        warming.join()
     try:
         result = rerecord(plan, cfg.engine, progress=cfg.progress and sys.stderr.isatty())
     except RerecordInputError as err:

@@ -14,8 +14,17 @@ from typing import Any
 from uttg_collect.settings.engine import EngineSettings
 
 
-def make_executor(pipeline: list, tasks: int, engine: EngineSettings, logging_dir: Path, depends: Any = None):
-    """datatrove's executor for ``pipeline`` on ``engine`` (see module docstring)."""
+def make_executor(
+    pipeline: list,
+    tasks: int,
+    engine: EngineSettings,
+    logging_dir: Path,
+    depends: Any = None,
+    skip_completed: bool = True,
+    in_worker: bool = False,
+):
+    """datatrove's executor for ``pipeline`` on ``engine`` (see module docstring); ``in_worker``: locally, run
+    even a single task in a worker process, not in this one."""
     if engine.executor == "slurm":
         from datatrove.executor import SlurmPipelineExecutor
 
@@ -34,15 +43,20 @@ def make_executor(pipeline: list, tasks: int, engine: EngineSettings, logging_di
             env_command=slurm.env_command,
             logging_dir=str(logging_dir),
             depends=depends,
+            skip_completed=skip_completed,
         )
     from datatrove.executor import LocalPipelineExecutor
 
+    workers = min(engine.workers, tasks)
+    if in_worker and workers == 1:
+        workers = 2  # datatrove runs 1 worker in the calling process; with 2 it uses its pool (one idles)
     return LocalPipelineExecutor(
         pipeline=pipeline,
         tasks=tasks,
-        workers=min(engine.workers, tasks),
+        workers=workers,
         logging_dir=str(logging_dir),
         depends=depends,
+        skip_completed=skip_completed,
     )
 
 

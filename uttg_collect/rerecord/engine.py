@@ -1,8 +1,8 @@
 """Run the shards on datatrove and merge them: locally (processes) or as a SLURM job array.
 
 Local: ``LocalPipelineExecutor`` runs ``tasks`` tasks, ``workers`` at a time, in a thread of the launcher,
-while the launcher's tqdm bar counts the episodes every task has finished (``work_dir/progress/``); then the
-launcher merges. SLURM: one array job of ``tasks`` tasks and a merge job that waits for it; the command
+while the launcher's tqdm bar counts the episodes every task has finished (``work_dir/progress/``); then a
+warm worker merges (with one worker, the launcher does it all itself). SLURM: one array job of ``tasks`` tasks and a merge job that waits for it; the command
 returns once they are submitted. Either way a re-run skips the finished tasks (datatrove's completion markers
 and the shards' ``shard.json``) and, when the merged dataset is there, the merge.
 """
@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import logging
-import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -83,17 +82,17 @@ def finish(plan: RerecordPlan) -> RunResult:
     return RunResult(merge_shards(plan, shards), shards, merged_now=True)
 
 
-def warm_up(engine: EngineSettings, tasks: int) -> threading.Thread | None:
-    """With worker processes: start the warm forkserver and the launcher's imports (join the thread before
-    :func:`rerecord`); call it as early as possible, see :mod:`uttg_collect.distributed.warm`."""
+def warm_up(engine: EngineSettings, tasks: int) -> bool:
+    """With worker processes: start the warm forkserver now (call it as early as possible: it overlaps what
+    the launcher does meanwhile, see :mod:`uttg_collect.distributed.warm`); True when it did."""
     if engine.executor != "local" or min(engine.workers, tasks) < 2:
-        return None
+        return False
     from uttg_collect.distributed.threads import single_threaded_env
-    from uttg_collect.distributed.warm import import_in_background, preload_in_forkserver
+    from uttg_collect.distributed.warm import preload_in_forkserver
 
     single_threaded_env()  # before the forkserver starts: it and its workers inherit them
     preload_in_forkserver()
-    return import_in_background()
+    return True
 
 
 def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) -> RunResult:
@@ -116,9 +115,13 @@ def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) 
         make_executor([MergeStep(plan)], 1, engine, logs / "merge", depends=shards).run()
         return RunResult(None, [], merged_now=False, submitted=True)
     started = time.perf_counter()
-    warming = warm_up(engine, plan.tasks)  # started earlier by the CLI: then only joined here
-    if warming is not None:
-        warming.join()
+    if not warm_up(engine, plan.tasks):  # one worker: the task, then the merge, in this process
+        run_with_progress(shards, len(plan.episodes), lambda: progress_total(plan.work_dir), "re-record", progress)
+        return finish(plan)
     run_with_progress(shards, len(plan.episodes), lambda: progress_total(plan.work_dir), "re-record", progress)
     logger.info("all %d task(s) finished in %.1f s", plan.tasks, time.perf_counter() - started)
-    return finish(plan)
+    if merged(plan):
+        return RunResult(Path(plan.root), shard_summaries(plan), merged_now=False)
+    # the merge in a warm worker too: this process never needs LeRobot's ~5 s of imports
+    make_executor([MergeStep(plan)], 1, engine, logs / "merge", skip_completed=False, in_worker=True).run()
+    return RunResult(Path(plan.root), shard_summaries(plan), merged_now=True)
