@@ -17,10 +17,10 @@ pytestmark = pytest.mark.slow
 COMMON = ["--no-video", "--progress", "false", "--log_level", "WARNING", "--dataset.episode_time_s", "1"]
 
 
-def _rerecord(argv: list[str]) -> int:
+def _rerecord(argv: list[str], common: list[str] = COMMON) -> int:
     from uttg_collect.cli.rerecord import main
 
-    return main([*argv, *COMMON])
+    return main([*argv, *common])
 
 
 def _provenance(root: Path) -> dict:
@@ -84,3 +84,25 @@ def test_evaluate_dataset_sharded_gives_the_same_report(plain_dataset: Path, tmp
         reports.append(json.loads((out / "report.json").read_text()))
     assert reports[0] == reports[1] == reports[2]
     assert reports[0]["summary"]["episodes"] == EPISODES
+
+
+def test_a_uttg_dataset_re_recorded_with_its_own_settings_is_reproduced(tmp_path: Path):
+    """The raw operator input of a recorded episode (pose input through IK), re-recorded with the recorded
+    method and scene, gives the recorded frames back: a re-recorded episode is a recorded one."""
+    import numpy as np
+
+    from uttg_collect.cli.record import main as record
+    from uttg_collect.replay.dataset import RecordedDataset
+
+    source = tmp_path / "src"
+    common = ["--dataset.episode_time_s", "1.5", "--progress", "false", "--log_level", "WARNING"]
+    assert (
+        record(["--dataset.root", str(source), "--dataset.num_episodes", "1", "--dataset.video", "false", *common]) == 0
+    )
+    out = tmp_path / "re"
+    assert _rerecord(["--input.root", str(source), "--dataset.root", str(out), "--no-video"], common) == 0
+    a, b = RecordedDataset(source).read_frames(0), RecordedDataset(out).read_frames(0)
+    assert len(a.action) == len(b.action)
+    np.testing.assert_array_equal(a.action, b.action)
+    np.testing.assert_array_equal(a.state, b.state)
+    assert _provenance(out)["episodes"][0]["source_episode"] == 0
