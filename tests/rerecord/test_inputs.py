@@ -82,6 +82,7 @@ def test_bad_input_is_one_error(tmp_path: Path):
         (["--input.path", "{npz}", "--engine.executor", "ray"], "--engine.executor"),
         (["--input.path", "{npz}", "--robot", "franka"], "--input.source_robot"),
         (["--input.path", "{npz}", "--no_such_flag", "1"], "unrecognized"),
+        (["--input.path", "{npz}", "--input.source_robot", "franka"], "end effector"),
         (["--input.repo_id", "nobody/nothing"], "--input.repo_id nobody/nothing"),  # offline, not in the cache
     ],
 )

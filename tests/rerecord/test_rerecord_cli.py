@@ -106,3 +106,24 @@ def test_a_uttg_dataset_re_recorded_with_its_own_settings_is_reproduced(tmp_path
     np.testing.assert_array_equal(a.action, b.action)
     np.testing.assert_array_equal(a.state, b.state)
     assert _provenance(out)["episodes"][0]["source_episode"] == 0
+
+
+def test_joint_input_retargeted_through_fk_and_ik(joint_npz: Path, tmp_path: Path):
+    """``--input.source_robot``: the joints become TCP poses (the source robot's FK) that the target's IK
+    follows; on the same robot the arm ends where the source joints went."""
+    import numpy as np
+
+    from tests.rerecord.conftest import joint_episodes
+    from uttg_collect.replay.dataset import RecordedDataset
+    from uttg_collect.replay.records import load_record
+
+    root = tmp_path / "ik"
+    argv = ["--input.path", str(joint_npz), "--input.episodes", "[3]", "--input.source_robot", "aloha"]
+    assert _rerecord([*argv, "--dataset.root", str(root)]) == 0
+    record = load_record(root, 0)
+    assert record.input_kind == "poses" and record.meta["rerecord"]["input_kind"] == "poses"
+    assert record.meta["ik"]["pos_err_mm_p95"] < 5.0
+    action = RecordedDataset(root).read_frames(0).action
+    source = joint_episodes()[3]
+    arm = [7, 8, 9, 10, 11, 12]  # the right arm, the one that moves
+    assert np.abs(action[-1, arm] - source[-1, arm]).max() < 0.05

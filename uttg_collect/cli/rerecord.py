@@ -61,10 +61,16 @@ def _check_input(cfg, reader, episodes: tuple[int, ...]) -> None:
     from uttg_collect.kinematics import load_robot
     from uttg_collect.rerecord.errors import SourceEpisodeError
 
+    target = load_robot(cfg.robot)
     if cfg.input.source_robot:
-        load_robot(cfg.input.source_robot)  # a KinematicsError (exit 2) for an unknown robot
+        source = load_robot(cfg.input.source_robot)  # a KinematicsError (exit 2) for an unknown robot
+        if len(source.end_effectors) != len(target.end_effectors):
+            raise ConfigError(
+                f"--input.source_robot {cfg.input.source_robot} has {len(source.end_effectors)} end effector(s), "
+                f"--robot {cfg.robot} has {len(target.end_effectors)}: its TCP poses cannot drive the target's IK"
+            )
         return
-    width = len(load_robot(cfg.robot).action_names)
+    width = len(target.action_names)
     for index in episodes:
         try:
             rows = reader.read(index).rows

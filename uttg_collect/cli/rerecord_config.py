@@ -30,7 +30,7 @@ class InputConfig:
     episodes: list[int] | None = None
     #: re-sample the input as a device polled at this rate [Hz] (default: the samples as recorded)
     rate_hz: float | None = None
-    #: the robot the joint input was recorded on, when it is not --robot: its FK -> the target's IK
+    #: the robot the joint input was recorded on: its FK -> TCP poses -> --robot's IK (default: joints as they are)
     source_robot: str | None = None
 
 

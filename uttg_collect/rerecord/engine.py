@@ -2,8 +2,8 @@
 
 Local: ``LocalPipelineExecutor`` runs ``tasks`` tasks, ``workers`` at a time, in a thread of the launcher,
 while the launcher's tqdm bar counts the episodes every task has finished (``work_dir/progress/``); then a
-warm worker merges (with one worker, the launcher does it all itself). SLURM: one array job of ``tasks`` tasks and a merge job that waits for it; the command
-returns once they are submitted. Either way a re-run skips the finished tasks (datatrove's completion markers
+warm worker merges (with one worker, the launcher does it all itself). SLURM: one array job of ``tasks``
+tasks and a merge job that waits for it; the command returns once they are submitted. Either way a re-run skips the finished tasks (datatrove's completion markers
 and the shards' ``shard.json``) and, when the merged dataset is there, the merge.
 """
 

@@ -187,7 +187,7 @@ def prepared(episode: InputEpisode, spec: InputSpec, target_robot: str) -> Input
     rows, rate = episode.rows, episode.rate_hz
     if spec.rate_hz:
         rows, rate = resample_rows(rows, spec.rate_hz), float(spec.rate_hz)
-    if spec.source_robot and spec.source_robot != target_robot and rows.kind == "joints":
+    if spec.source_robot and rows.kind == "joints":  # asked for: FK -> IK even on the same robot
         from uttg_collect.rerecord.retarget import joints_to_poses
 
         rows = joints_to_poses(rows, spec.source_robot)

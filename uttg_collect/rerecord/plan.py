@@ -23,7 +23,7 @@ class InputSpec:
     root: str | None = None
     #: re-sample the input as a device polled at this rate [Hz]; None: the samples as recorded
     rate_hz: float | None = None
-    #: the robot the joint input was recorded on, when not the target: FK of it -> IK of the target
+    #: the robot the joint input was recorded on: its FK -> TCP poses -> the target's IK (None: joints as they are)
     source_robot: str | None = None
 
     def describe(self) -> dict:
