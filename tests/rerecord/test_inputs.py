@@ -11,7 +11,7 @@ from tests.rerecord.conftest import EPISODES, FPS, FRAMES
 from uttg_collect.rerecord.errors import RerecordInputError, SourceEpisodeError
 from uttg_collect.rerecord.inputs import open_input
 from uttg_collect.rerecord.plan import InputSpec, RerecordPlan
-from uttg_collect.settings.engine import EngineSettings, EngineSettingsError
+from uttg_collect.settings.engine import EngineSettings, EngineSettingsError, SlurmSettings
 
 
 def _plan(n: int, tasks: int) -> RerecordPlan:
@@ -32,6 +32,7 @@ def test_shards_are_contiguous_and_cover_every_episode_once(n, tasks):
 def test_engine_settings_refuse_what_cannot_work():
     assert EngineSettings(workers=2).task_count(25) == 2
     assert EngineSettings(workers=2, tasks=40).task_count(25) == 25
+    assert EngineSettings().parallel == 1 and EngineSettings(executor="slurm", slurm=SlurmSettings("p")).parallel == -1
     with pytest.raises(EngineSettingsError):
         EngineSettings(executor="ray")
     with pytest.raises(EngineSettingsError):
@@ -123,7 +124,6 @@ def test_the_slurm_executor_takes_the_same_step(tmp_path: Path):
 
     from uttg_collect.distributed.executors import make_executor
     from uttg_collect.rerecord.datatrove_step import RerecordShardStep
-    from uttg_collect.settings.engine import SlurmSettings
 
     step = RerecordShardStep(_plan(25, 8))
     assert pickle.loads(pickle.dumps(step)).plan == step.plan  # what every task receives
@@ -131,3 +131,15 @@ def test_the_slurm_executor_takes_the_same_step(tmp_path: Path):
     executor = make_executor([step], 8, engine, tmp_path / "logs")
     assert isinstance(executor, SlurmPipelineExecutor)
     assert executor.world_size == 8 and executor.partition == "cpu" and executor.workers == 4
+
+
+def test_slurm_without_sbatch_is_one_line(joint_npz: Path, tmp_path: Path, capsys, monkeypatch):
+    from uttg_collect.cli.rerecord import main
+
+    monkeypatch.setenv("PATH", str(tmp_path))  # no sbatch
+    argv = ["--input.path", str(joint_npz), "--dataset.root", str(tmp_path / "out"), "--no-video"]
+    assert main([*argv, "--engine.executor", "slurm", "--engine.slurm.partition", "cpu"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sbatch not found" in err[0], err
+    script = (tmp_path / "out.work" / "datatrove" / "shards" / "launch_script.slurm").read_text()
+    assert "#SBATCH --partition=cpu" in script and "launch_pickled_pipeline" in script

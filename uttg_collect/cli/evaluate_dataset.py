@@ -44,7 +44,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     parser.add_argument("--keep-failed", action="store_true", help="do not flag episodes that failed the task")
     parser.add_argument("--skip-video-check", action="store_true", help="do not decode the videos")
     engine = parser.add_argument_group("sharding (datatrove; see docs/rerecord.md)")
-    engine.add_argument("--workers", type=int, default=1, help="tasks at the same time (default 1: no sharding)")
+    engine.add_argument(
+        "--workers", type=int, default=None, help="tasks at the same time (default 1: no sharding; slurm: no limit)"
+    )
     engine.add_argument("--tasks", type=int, default=None, help="shards of episodes (default: --workers)")
     engine.add_argument("--executor", choices=("local", "slurm"), default="local", help="local processes or SLURM")
     engine.add_argument("--slurm-partition", default=None, help="SLURM partition (--executor slurm)")
@@ -63,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from uttg_collect.cli.common import fail
+    from uttg_collect.distributed.executors import SubmitError
     from uttg_collect.errors import ConfigError
     from uttg_collect.replay.dataset import RecordedDataset
     from uttg_collect.replay.dataset_report import evaluate_dataset
@@ -89,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     progress = args.progress and sys.stderr.isatty()
     try:
         dataset = RecordedDataset(args.root)
-        if args.workers == 1 and args.tasks is None and args.executor == "local":
+        if engine.parallel == 1 and args.tasks is None and args.executor == "local":
             report = evaluate_dataset(dataset, rules, check_videos=not args.skip_video_check, progress=progress)
         else:
             from uttg_collect.replay.sharded_report import evaluate_dataset_sharded
@@ -101,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
                 print(f"Submitted to SLURM (logs in {args.out / 'shards'}); run the same command again for the report")
                 return 0
             report = sharded
-    except ReplayError as err:
+    except (ReplayError, SubmitError) as err:
         return fail("uttg-evaluate dataset", err)
     drop_hint = None
     if report.flags and not args.drop_flagged:

@@ -87,6 +87,7 @@ def _check_input(cfg, reader, episodes: tuple[int, ...]) -> None:
 def run(cfg) -> int:
     from uttg_collect.cli.common import fail
     from uttg_collect.cli.rerecord_config import resolve
+    from uttg_collect.distributed.executors import SubmitError
     from uttg_collect.distributed.threads import single_threaded_env
     from uttg_collect.errors import ConfigError
     from uttg_collect.kinematics.errors import KinematicsError
@@ -111,11 +112,11 @@ def run(cfg) -> int:
         plan.root,
         plan.tasks,
         cfg.engine.executor,
-        cfg.engine.workers,
+        cfg.engine.parallel,
     )
     try:
         result = rerecord(plan, cfg.engine, progress=cfg.progress and sys.stderr.isatty())
-    except RerecordInputError as err:
+    except (RerecordInputError, SubmitError) as err:
         return fail(PROG, err)
     except MergeError as err:
         logger.error("%s", err)

@@ -11,7 +11,27 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from uttg_collect.errors import UttgError
 from uttg_collect.settings.engine import EngineSettings
+
+
+class SubmitError(UttgError, RuntimeError):
+    """The SLURM job could not be submitted (no ``sbatch`` here, or it refused the job)."""
+
+
+def submit(executor: Any) -> None:
+    """``executor.run()`` for SLURM, with the reason on one line when ``sbatch`` is missing or fails."""
+    import subprocess
+
+    try:
+        executor.run()
+    except FileNotFoundError as err:
+        raise SubmitError(
+            f"--engine.executor slurm: {err.filename or 'sbatch'} not found; run the command on a SLURM login node "
+            f"(the job script is in {executor.logging_dir.path})"
+        ) from err
+    except subprocess.CalledProcessError as err:
+        raise SubmitError(f"--engine.executor slurm: sbatch failed (exit {err.returncode}): {err.output!r}") from err
 
 
 def make_executor(
@@ -32,14 +52,14 @@ def make_executor(
         return SlurmPipelineExecutor(
             pipeline=pipeline,
             tasks=tasks,
-            workers=engine.workers,
+            workers=engine.parallel,
             time=slurm.time,
             partition=str(slurm.partition),
             cpus_per_task=slurm.cpus_per_task,
             mem_per_cpu_gb=slurm.mem_per_cpu_gb,
             qos=slurm.qos,
             job_name=slurm.job_name,
-            venv_path=slurm.venv_path or sys.prefix,
+            venv_path=slurm.venv_path or str(Path(sys.prefix) / "bin" / "activate"),
             env_command=slurm.env_command,
             logging_dir=str(logging_dir),
             depends=depends,
@@ -47,7 +67,7 @@ def make_executor(
         )
     from datatrove.executor import LocalPipelineExecutor
 
-    workers = min(engine.workers, tasks)
+    workers = min(engine.parallel, tasks)
     if in_worker and workers == 1:
         workers = 2  # datatrove runs 1 worker in the calling process; with 2 it uses its pool (one idles)
     return LocalPipelineExecutor(

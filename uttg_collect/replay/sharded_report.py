@@ -45,7 +45,7 @@ def evaluate_dataset_sharded(
     progress: bool = False,
 ) -> DatasetReport | None:
     """The report, or None when the tasks were submitted to SLURM and are not finished yet."""
-    from uttg_collect.distributed.executors import make_executor, run_with_progress
+    from uttg_collect.distributed.executors import make_executor, run_with_progress, submit
     from uttg_collect.distributed.progress import progress_total
     from uttg_collect.distributed.threads import single_threaded_env
 
@@ -55,9 +55,9 @@ def evaluate_dataset_sharded(
     if any(s is None for s in shards):
         executor = make_executor([EvaluateShardStep(job)], job.tasks, engine, work_dir / "datatrove")
         if engine.executor == "slurm":
-            executor.run()
+            submit(executor)
             return None
-        if min(engine.workers, job.tasks) > 1:
+        if min(engine.parallel, job.tasks) > 1:
             from uttg_collect.distributed.warm import preload_in_forkserver
 
             preload_in_forkserver()

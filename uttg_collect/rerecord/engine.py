@@ -15,7 +15,7 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from uttg_collect.distributed.executors import make_executor, run_with_progress
+from uttg_collect.distributed.executors import make_executor, run_with_progress, submit
 from uttg_collect.distributed.progress import progress_total
 from uttg_collect.rerecord.errors import MergeError, RerecordInputError
 from uttg_collect.rerecord.plan import RerecordPlan
@@ -85,7 +85,7 @@ def finish(plan: RerecordPlan) -> RunResult:
 def warm_up(engine: EngineSettings, tasks: int) -> bool:
     """With worker processes: start the warm forkserver now (call it as early as possible: it overlaps what
     the launcher does meanwhile, see :mod:`uttg_collect.distributed.warm`); True when it did."""
-    if engine.executor != "local" or min(engine.workers, tasks) < 2:
+    if engine.executor != "local" or min(engine.parallel, tasks) < 2:
         return False
     from uttg_collect.distributed.threads import single_threaded_env
     from uttg_collect.distributed.warm import preload_in_forkserver
@@ -112,7 +112,7 @@ def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) 
     if engine.executor == "slurm":
         if all(load_summary(plan, rank) is not None for rank in range(plan.tasks)):
             return finish(plan)  # the jobs are done (the merge job may be too): summary, merge if needed
-        make_executor([MergeStep(plan)], 1, engine, logs / "merge", depends=shards).run()
+        submit(make_executor([MergeStep(plan)], 1, engine, logs / "merge", depends=shards))
         return RunResult(None, [], merged_now=False, submitted=True)
     started = time.perf_counter()
     if not warm_up(engine, plan.tasks):  # one worker: the task, then the merge, in this process

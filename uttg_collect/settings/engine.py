@@ -27,7 +27,7 @@ class SlurmSettings:
     mem_per_cpu_gb: int = 4
     qos: str = "normal"
     job_name: str = "uttg-rerecord"
-    #: virtualenv to activate on the nodes (default: this one)
+    #: the virtualenv's activate script on the nodes (default: this one's bin/activate)
     venv_path: str | None = None
     #: shell command run before each task on a node (modules, conda ...)
     env_command: str | None = None
@@ -37,8 +37,8 @@ class SlurmSettings:
 class EngineSettings:
     #: local (processes on this machine) | slurm (a SLURM job array)
     executor: str = "local"
-    #: tasks running at the same time (local: processes; slurm: the array's parallelism, -1 all)
-    workers: int = 1
+    #: tasks running at the same time; default: local 1 (in this process), slurm -1 (as many as SLURM gives)
+    workers: int | None = None
     #: shards the episodes are split into (one task each); default: workers (local), episodes / 4 (slurm)
     tasks: int | None = None
     slurm: SlurmSettings = field(default_factory=SlurmSettings)
@@ -46,12 +46,11 @@ class EngineSettings:
     def __post_init__(self) -> None:
         if self.executor not in EXECUTORS:
             raise EngineSettingsError(f"--engine.executor must be one of {', '.join(EXECUTORS)}, got {self.executor!r}")
-        if (
-            isinstance(self.workers, bool)
-            or not isinstance(self.workers, int)
-            or not (self.workers >= 1 or (self.executor == "slurm" and self.workers == -1))
+        w = self.workers
+        if w is not None and (
+            isinstance(w, bool) or not isinstance(w, int) or not (w >= 1 or (self.executor == "slurm" and w == -1))
         ):
-            raise EngineSettingsError(f"--engine.workers must be an integer >= 1, got {self.workers!r}")
+            raise EngineSettingsError(f"--engine.workers must be an integer >= 1, got {w!r}")
         if self.tasks is not None and (
             isinstance(self.tasks, bool) or not isinstance(self.tasks, int) or self.tasks < 1
         ):
@@ -59,12 +58,19 @@ class EngineSettings:
         if self.executor == "slurm" and not self.slurm.partition:
             raise EngineSettingsError("--engine.executor slurm needs --engine.slurm.partition NAME")
 
+    @property
+    def parallel(self) -> int:
+        """Tasks at the same time (``workers`` or its default; -1: no limit)."""
+        if self.workers is not None:
+            return self.workers
+        return 1 if self.executor == "local" else -1
+
     def task_count(self, items: int) -> int:
         """The tasks for ``items`` episodes: never more than there are episodes."""
         if self.tasks is not None:
             wanted = self.tasks
         elif self.executor == "local":
-            wanted = self.workers
+            wanted = self.parallel
         else:
             wanted = -(-items // 4)
         return max(1, min(wanted, items))
