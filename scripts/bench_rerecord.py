@@ -5,8 +5,10 @@
 
 Runs ``uttg-rerecord`` (a fresh process each time, as a user would) with ``--engine.workers 1`` (1 task) and
 ``--engine.workers 2`` (2 tasks), and with ``--tasks4`` also 2 workers on 4 tasks (the simulated cluster),
-no cameras unless ``--video``; prints each wall time (launch to merged and checked), the speed-up, the load
-average before and after, and whether every merged dataset equals the 1-worker one
+no cameras unless ``--video``; prints each wall time (launch to merged and checked), the speed-up, the mean
+time of one episode inside a task (higher with 2 workers than with 1: they did not get a core each), how many
+cores the whole machine was busy meanwhile (/proc/stat: ours and anyone else's), the load average before
+and after, and whether every merged dataset equals the 1-worker one
 (:func:`uttg_collect.rerecord.compare.compare_datasets`).
 """
 
@@ -24,7 +26,7 @@ import time
 from pathlib import Path
 
 
-def _run(input_args: list[str], root: Path, workers: int, tasks: int, extra: list[str]) -> float:
+def _run(input_args: list[str], root: Path, workers: int, tasks: int, extra: list[str]) -> tuple[float, float]:
     cmd = [
         sys.executable,
         "-m",
@@ -42,14 +44,29 @@ def _run(input_args: list[str], root: Path, workers: int, tasks: int, extra: lis
         "WARNING",
         *extra,
     ]
-    started = time.perf_counter()
+    started, busy0 = time.perf_counter(), _machine_busy_s()
     done = subprocess.run(cmd, capture_output=True, text=True)
-    wall = time.perf_counter() - started
+    wall, busy = time.perf_counter() - started, _machine_busy_s() - busy0
     if done.returncode not in (0, 1):
         sys.stderr.write(done.stdout[-3000:] + done.stderr[-3000:])
         raise SystemExit(f"uttg-rerecord exited {done.returncode}")
     print(done.stdout.strip().split("\n\n")[-1] if done.stdout.strip() else "", flush=True)
-    return wall
+    return wall, busy
+
+
+def _machine_busy_s() -> float:
+    """CPU seconds the whole machine has been busy (every process, ours and anyone else's: /proc/stat)."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
+    idle = fields[3] + fields[4]  # idle + iowait
+    return (sum(fields[:8]) - idle) / os.sysconf("SC_CLK_TCK")
+
+
+def _episode_s(root: Path) -> float:
+    """Mean wall time of one episode inside the tasks (from the shards' summaries)."""
+    times = []
+    for path in (root.with_name(root.name + ".work") / "shards").glob("*.shard.json"):
+        times += [row["wall_s"] for row in json.loads(path.read_text())["rows"]]
+    return sum(times) / len(times) if times else float("nan")
 
 
 def main() -> int:
@@ -81,8 +98,18 @@ def main() -> int:
         for path in (root, root.with_name(root.name + ".work")):
             shutil.rmtree(path, ignore_errors=True)
         print(f"== {name}", flush=True)
-        wall = _run(input_args, root, workers, tasks, extra)
-        results.append({"run": name, "workers": workers, "tasks": tasks, "wall_s": wall, "root": str(root)})
+        wall, busy = _run(input_args, root, workers, tasks, extra)
+        results.append(
+            {
+                "run": name,
+                "workers": workers,
+                "tasks": tasks,
+                "wall_s": wall,
+                "machine_busy_cores": busy / wall,
+                "episode_s": _episode_s(root),
+                "root": str(root),
+            }
+        )
     load_after = os.getloadavg()
     reference = Path(results[0]["root"])
     for r in results[1:]:
@@ -100,7 +127,10 @@ def main() -> int:
                 "  equal to 1 worker frame for frame" if not r["differences"] else f"  DIFFERS: {r['differences'][:5]}"
             )
         )
-        print(f"{r['run']:>20}: {r['wall_s']:7.1f} s  speed-up {one / r['wall_s']:.2f}x{same}")
+        print(
+            f"{r['run']:>20}: {r['wall_s']:7.1f} s  speed-up {one / r['wall_s']:.2f}x  "
+            f"({r['episode_s']:.2f} s per episode in a task; machine {r['machine_busy_cores']:.2f} cores busy){same}"
+        )
     if args.json:
         args.json.write_text(
             json.dumps({"load_before": load_before, "load_after": load_after, "runs": results}, indent=2)
