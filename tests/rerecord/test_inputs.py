@@ -143,3 +143,15 @@ def test_slurm_without_sbatch_is_one_line(joint_npz: Path, tmp_path: Path, capsy
     assert len(err) == 1 and "sbatch not found" in err[0], err
     script = (tmp_path / "out.work" / "datatrove" / "shards" / "launch_script.slurm").read_text()
     assert "#SBATCH --partition=cpu" in script and "launch_pickled_pipeline" in script
+
+
+def test_the_launcher_keeps_its_thread_settings(monkeypatch):
+    import os
+
+    from uttg_collect.distributed.threads import THREAD_VARS, single_threaded_env
+
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    monkeypatch.setenv("MKL_NUM_THREADS", "3")
+    with single_threaded_env():  # what the forkserver (and so every local worker) starts with
+        assert all(os.environ[name] == "1" for name in THREAD_VARS)
+    assert "OMP_NUM_THREADS" not in os.environ and os.environ["MKL_NUM_THREADS"] == "3"

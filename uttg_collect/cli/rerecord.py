@@ -88,7 +88,6 @@ def run(cfg) -> int:
     from uttg_collect.cli.common import fail
     from uttg_collect.cli.rerecord_config import resolve
     from uttg_collect.distributed.executors import SubmitError
-    from uttg_collect.distributed.threads import single_threaded_env
     from uttg_collect.errors import ConfigError
     from uttg_collect.kinematics.errors import KinematicsError
     from uttg_collect.rerecord.engine import rerecord, warm_up
@@ -96,7 +95,6 @@ def run(cfg) -> int:
     from uttg_collect.rerecord.inputs import open_input
     from uttg_collect.rerecord.plan import InputSpec
 
-    single_threaded_env()
     warm_up(cfg.engine, len(cfg.input.episodes or ()) or 2)  # its imports overlap reading the input
     inp = cfg.input
     try:

@@ -59,13 +59,16 @@ class EvaluateShardStep(PipelineStep):
     name = "evaluate episodes"
     type = "UTTG"
 
-    def __init__(self, job: EvaluateJob) -> None:
+    def __init__(self, job: EvaluateJob, limit_threads: bool = True) -> None:
         super().__init__()
         self.job = job
+        #: a worker process: one math thread (so N workers use N cores)
+        self.limit_threads = limit_threads
 
     def run(self, data: DocumentsPipeline = None, rank: int = 0, world_size: int = 1) -> DocumentsPipeline:
         from uttg_collect.distributed.threads import single_threaded
 
-        single_threaded()
+        if self.limit_threads:
+            single_threaded()
         evaluate_shard(self.job, rank)
         yield from ()

@@ -49,18 +49,19 @@ def evaluate_dataset_sharded(
     from uttg_collect.distributed.progress import progress_total
     from uttg_collect.distributed.threads import single_threaded_env
 
-    single_threaded_env()
     job = _job(dataset, engine, check_videos, work_dir)
     shards = [load_shard(job, rank) for rank in range(job.tasks)]
     if any(s is None for s in shards):
-        executor = make_executor([EvaluateShardStep(job)], job.tasks, engine, work_dir / "datatrove")
+        in_workers = engine.executor == "slurm" or min(engine.parallel, job.tasks) > 1
+        executor = make_executor([EvaluateShardStep(job, in_workers)], job.tasks, engine, work_dir / "datatrove")
         if engine.executor == "slurm":
             submit(executor)
             return None
-        if min(engine.parallel, job.tasks) > 1:
+        if in_workers:
             from uttg_collect.distributed.warm import preload_in_forkserver
 
-            preload_in_forkserver()
+            with single_threaded_env():  # the forkserver and the workers it forks inherit them
+                preload_in_forkserver()
         run_with_progress(executor, job.num_episodes, lambda: progress_total(work_dir), "evaluate", progress)
         shards = [load_shard(job, rank) for rank in range(job.tasks)]
     episodes, notes = [], set()

@@ -17,15 +17,18 @@ class RerecordShardStep(PipelineStep):
     name = "re-record shard"
     type = "UTTG"
 
-    def __init__(self, plan: RerecordPlan) -> None:
+    def __init__(self, plan: RerecordPlan, limit_threads: bool = True) -> None:
         super().__init__()
         self.plan = plan
+        #: a worker process: one math thread (so N workers use N cores)
+        self.limit_threads = limit_threads
 
     def run(self, data: DocumentsPipeline = None, rank: int = 0, world_size: int = 1) -> DocumentsPipeline:
         from uttg_collect.distributed.threads import single_threaded
         from uttg_collect.rerecord.shard import rerecord_shard
 
-        single_threaded()
+        if self.limit_threads:
+            single_threaded()
         summary = rerecord_shard(self.plan, rank)
         for row in summary.rows:
             self.stat_update("failed" if row.failed else ("flagged" if row.flags else "done"))

@@ -90,17 +90,15 @@ def warm_up(engine: EngineSettings, tasks: int) -> bool:
     from uttg_collect.distributed.threads import single_threaded_env
     from uttg_collect.distributed.warm import preload_in_forkserver
 
-    single_threaded_env()  # before the forkserver starts: it and its workers inherit them
-    preload_in_forkserver()
+    with single_threaded_env():  # the forkserver and the workers it forks inherit them
+        preload_in_forkserver()
     return True
 
 
 def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) -> RunResult:
     """Re-record ``plan`` on ``engine`` (see module docstring)."""
-    from uttg_collect.distributed.threads import single_threaded_env
     from uttg_collect.rerecord.datatrove_step import MergeStep, RerecordShardStep
 
-    single_threaded_env()
     root = Path(plan.root)
     if root.exists() and (not root.is_dir() or any(root.iterdir())) and not merged(plan):
         raise RerecordInputError(
@@ -108,7 +106,9 @@ def rerecord(plan: RerecordPlan, engine: EngineSettings, progress: bool = True) 
         )
     check_work_dir(plan)
     logs = Path(plan.work_dir) / "datatrove"
-    shards = make_executor([RerecordShardStep(plan)], plan.tasks, engine, logs / "shards")
+    # one math thread per task in worker processes (not in this one: 1 worker runs the task right here)
+    in_workers = engine.executor == "slurm" or min(engine.parallel, plan.tasks) > 1
+    shards = make_executor([RerecordShardStep(plan, in_workers)], plan.tasks, engine, logs / "shards")
     if engine.executor == "slurm":
         if all(load_summary(plan, rank) is not None for rank in range(plan.tasks)):
             return finish(plan)  # the jobs are done (the merge job may be too): summary, merge if needed
