@@ -226,7 +226,8 @@ class PlannerProcess:
     def wait_first_ticks(self, timeout: float = 1.0) -> None:
         """Until the child has computed the first ticks of the episode (or ``timeout`` passed)."""
         deadline = time.monotonic() + timeout
-        while self._ring[:, 0].max() < 0 and time.monotonic() < deadline:
+        ring = self._ring
+        while not np.any((ring[:, 0] >= 0) & (ring[:, 1] == self._generation)) and time.monotonic() < deadline:
             time.sleep(0.0002)
 
     def push(self, row: int, stamp: float, target: np.ndarray, now: float = 0.0) -> None:
