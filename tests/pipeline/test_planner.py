@@ -1,5 +1,6 @@
 """The planning half of the command pipeline, in this process: what a push does, a robot whose position is
-unknown, a bad sample, and a re-plan that fails (the plan finishes at rest, a new follower starts there)."""
+unknown, a bad sample, a re-plan that fails (the plan finishes at rest, a new follower starts there), and which
+late-arriving samples the pipeline keeps."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 from uttg_collect.pipeline.planner import Planner, PlannerSpec
+from uttg_collect.sources.base import Sample, Source
 from uttg_collect.trajectory.limits import JointLimits
 
 LIMITS = JointLimits(
@@ -89,3 +91,40 @@ def test_the_pipeline_checks_nothing_of_its_source_before_the_first_episode():
     driver = make_driver(SimClock(), source, InputStage(2), _planner(), LIMITS, LIMITS, 200.0, 0.5)
     assert driver.pipeline.check(0.0) is False
     assert driver.pipeline.command(0, 0.0) is None
+
+
+class _LateArrivals(Source):
+    """Samples whose arrival is ``ahead`` past the ``now`` of the poll that returns them."""
+
+    name, kind = "late", "joints"
+
+    def __init__(self, aheads: list[float]) -> None:
+        super().__init__()
+        self.aheads = aheads
+
+    @property
+    def nominal_rate(self) -> float:
+        return 25.0
+
+    def poll(self, now: float) -> list[Sample]:
+        out = [Sample(t=now + a, t_arrival=now + a, q=np.array([0.1, 0.0]), seq=i) for i, a in enumerate(self.aheads)]
+        self.aheads = []
+        return out
+
+
+def test_a_sample_that_arrived_during_its_poll_is_kept_and_one_from_a_previous_episode_is_dropped():
+    """On the wall clock a datagram can arrive while a poll waits for the GIL (a few ms after its ``now``);
+    only one stamped on a previous episode's clock (seconds ahead) is stale."""
+    from uttg_collect.pipeline.command_output import CommandOutput
+    from uttg_collect.pipeline.command_pipeline import CommandPipeline
+    from uttg_collect.pipeline.episode_log import EpisodeLog
+    from uttg_collect.pipeline.input_stage import InputStage
+
+    source = _LateArrivals([0.004, 0.02, 3.0])
+    output = CommandOutput(LIMITS, LIMITS, 0.005)
+    pipeline = CommandPipeline(source, InputStage(2), _planner(), output, 0.5, drop_stale=True)
+    log = EpisodeLog("joints", 2)
+    pipeline.start_episode(0.0, np.zeros(2), log, None)
+    assert pipeline.feed(1.0) == 3
+    assert pipeline.stale_inputs == 1
+    assert [row.seq for row in log.inputs] == [0, 1]

@@ -31,6 +31,11 @@ from uttg_collect.sources.base import EpisodeContext, Source
 
 logger = logging.getLogger(__name__)
 
+#: a sample whose arrival is this far past the ``now`` its poll was called with was stamped on a previous
+#: episode's clock (seconds ahead). Not 1 ms: a datagram that arrives while a poll waits for the GIL is a few
+#: ms in its future, and a CI run under load dropped one valid sample of a soak that way [s]
+STALE_AFTER_S = 0.05
+
 #: push outcomes that count as input for the watchdog
 ACCEPTED = ("accepted", "clipped")
 
@@ -102,7 +107,7 @@ class CommandPipeline:
             self.fail(f"{self.source.name} source crashed in poll(): {type(err).__name__}: {err}")
             return 0
         for sample in samples:
-            if self.drop_stale and sample.t_arrival > now + 1e-3:  # stamped on a previous episode's clock
+            if self.drop_stale and sample.t_arrival > now + STALE_AFTER_S:  # stamped on a previous episode's clock
                 self.stale_inputs += 1
                 continue
             index, stamp, row = self.stage.prepare(sample)
