@@ -11,6 +11,7 @@ This package is the only place that knows which one is in use; everything below 
 from __future__ import annotations
 
 import gc
+import math
 import sys
 import time
 from collections.abc import Iterator
@@ -75,15 +76,23 @@ class ClockMapper:
     The offset is the smallest ``arrival - stamp`` seen so far: the least-delayed sample defines it, so
     network jitter does not leak into the stamps, and the mapped stamp is never later than the arrival. The
     offset may creep up by ``drift`` seconds per second so that a slowly drifting sender clock is followed.
+    Mapped stamps strictly increase (the follower needs that): when a less-delayed sample lowers the offset by
+    more than the stamps' spacing (a burst sent 0.5 ms apart, delays jittering by ms), it is mapped just after
+    the previous one, never past its own arrival.
     """
+
+    #: the least spacing of two mapped stamps [s]
+    MIN_STEP_S = 1e-6
 
     def __init__(self, drift: float = 1e-4) -> None:
         self.drift = drift
         self._offset: float | None = None
         self._last_arrival = 0.0
+        self._last_mapped = -math.inf
 
     def reset(self) -> None:
         self._offset = None
+        self._last_mapped = -math.inf
 
     def map(self, stamp: float, arrival: float) -> float:
         candidate = arrival - stamp
@@ -92,7 +101,9 @@ class ClockMapper:
         else:
             self._offset = min(self._offset + self.drift * max(0.0, arrival - self._last_arrival), candidate)
         self._last_arrival = arrival
-        return stamp + self._offset
+        mapped = min(max(stamp + self._offset, self._last_mapped + self.MIN_STEP_S), arrival)
+        self._last_mapped = mapped
+        return mapped
 
 
 @contextmanager
