@@ -161,7 +161,7 @@ def main() -> int:
     )
     parser.add_argument("--chunk", type=int, default=15, help="actions per policy chunk")
     parser.add_argument("--camera", default="480x640", help="HxW of the robot's camera, or 'none'")
-    parser.add_argument("--no-realtime", action="store_true", help="--robot.realtime=false (normal priority)")
+    parser.add_argument("--no-realtime", action="store_true", help="--robot.generator.realtime=false (normal priority)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
@@ -180,14 +180,13 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp())
     log_path = tmp / "writes.npz"
     method = None if args.method == "none" else args.method
-    generator = GeneratorSettings(mode=args.mode, method=method, rate_out=args.rate_out)
+    generator = GeneratorSettings(mode=args.mode, method=method, rate_out=args.rate_out, realtime=not args.no_realtime)
     robot = UttgServo(
         UttgServoConfig(
             inner=FakeBusRobotConfig(log_path=str(log_path), camera_size=camera, calibration_dir=tmp),
             robot_model="franka",
             generator=generator,
             rate_in=args.rate_in,
-            realtime=not args.no_realtime,
             calibration_dir=tmp,
         )
     )

@@ -210,6 +210,7 @@ def _driver(
         rate_out,
         config.generator.watchdog_s,
         max_lag_ticks=MAX_LAG_TICKS,
+        realtime=config.generator.realtime,
     )
 
 

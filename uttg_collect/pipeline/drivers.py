@@ -24,13 +24,14 @@ def make_driver(
     rate_out: float,
     watchdog_s: float,
     max_lag_ticks: int | None = None,
+    realtime: bool = True,
 ) -> SimClockDriver | WallClockDriver:
     """A pipeline with its output guard (``planning_limits``, clipped into ``robot_limits``) and the driver of
     ``clock``; on the wall clock the planner is a :class:`PlannerProcess` and samples stamped in its future
-    (a previous episode's) are dropped. ``max_lag_ticks``: see :class:`WallClockDriver`."""
+    (a previous episode's) are dropped. ``max_lag_ticks``, ``realtime``: see :class:`WallClockDriver`."""
     output = CommandOutput(planning_limits, robot_limits, 1.0 / rate_out)
     wall = isinstance(clock, WallClock)
     pipeline = CommandPipeline(source, stage, planner, output, watchdog_s, drop_stale=wall)
     if isinstance(clock, WallClock):
-        return WallClockDriver(pipeline, rate_out, clock, max_lag_ticks)
+        return WallClockDriver(pipeline, rate_out, clock, max_lag_ticks, realtime)
     return SimClockDriver(pipeline, rate_out, clock)

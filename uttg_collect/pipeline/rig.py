@@ -173,6 +173,7 @@ class Rig:
                 self.limits,
                 gen.rate_out,
                 gen.watchdog_s,
+                realtime=gen.realtime,
             )
             self._drivers[clock.kind] = driver
         return driver

@@ -4,7 +4,8 @@
   arrives (IK of pose samples happens there), so planning follows the input, as in the paper;
 - planner process (:mod:`planner_process`): computes each tick's command ``lookahead`` ticks ahead of the
   wall clock into shared memory, so a slow plan never delays a tick nor holds this process's GIL;
-- servo thread (``uttg-servo``): at each tick ``t_k`` it takes tick ``k``'s command (or continues the
+- servo thread (``uttg-servo``), at real-time priority where the OS allows it (:mod:`priority`; the planner
+  process too): at each tick ``t_k`` it takes tick ``k``'s command (or continues the
   published plan when the planner fell behind), through the output guard, records what the planner did
   with the inputs, checks the source and the watchdog, and hands the command to ``on_tick`` — which steps a
   simulation and records frames (``uttg-record``) or publishes the command (the LeRobot teleoperator).
@@ -25,6 +26,7 @@ from uttg_collect.pipeline.clocks import WallClock
 from uttg_collect.pipeline.command_pipeline import CommandPipeline
 from uttg_collect.pipeline.episode_log import InputLog
 from uttg_collect.pipeline.planner_process import PlannerProcess
+from uttg_collect.pipeline.priority import make_servo_realtime
 from uttg_collect.sources.base import EpisodeContext
 
 logger = logging.getLogger(__name__)
@@ -61,9 +63,11 @@ class WallClockDriver:
         rate_out: float,
         clock: WallClock | None = None,
         max_lag_ticks: int | None = None,
+        realtime: bool = True,
     ) -> None:
         """``max_lag_ticks``: a servo this many ticks late skips to the current tick instead of catching up
-        (for a robot that only takes the newest command); None: every tick is run."""
+        (for a robot that only takes the newest command); None: every tick is run. ``realtime``: ask for
+        real-time scheduling of the servo thread and the planner process (:mod:`priority`)."""
         if not isinstance(pipeline.planner, PlannerProcess):
             raise TypeError("the wall clock plans in a child process: give the pipeline a PlannerProcess")
         self.pipeline = pipeline
@@ -71,6 +75,9 @@ class WallClockDriver:
         self.dt = 1.0 / rate_out
         self.clock = clock or WallClock()
         self.max_lag_ticks = max_lag_ticks
+        self.wants_realtime = realtime
+        #: whether the servo thread runs at real-time priority (None until it starts)
+        self.realtime: bool | None = None
         self._lock = threading.Lock()  # the source and input stage: input thread vs episode starts
         self._stop = threading.Event()
         self._input: _Worker | None = None
@@ -110,6 +117,8 @@ class WallClockDriver:
 
     def _servo(self, on_tick: OnTick) -> None:
         p, board, dt = self.pipeline, self.planner.board, self.dt
+        if self.realtime is None:
+            self.realtime = self.wants_realtime and make_servo_realtime(self.planner.pid)
         k = self._k0
         while not self._stop.is_set():
             t = k * dt

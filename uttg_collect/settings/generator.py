@@ -31,6 +31,9 @@ class GeneratorSettings:
     #: wall clock: how far ahead of the servo the planner computes each command; latency every input pays,
     #: slack for slow re-plans and a busy machine [ms]
     lookahead_ms: float = 20.0
+    #: wall clock: run the servo thread and the planner process at real-time priority (SCHED_FIFO) where the
+    #: OS allows it (root, CAP_SYS_NICE or an rtprio limit); otherwise they run at normal priority, logged once
+    realtime: bool = True
 
     def __post_init__(self) -> None:
         from uttg_collect.methods import MODES, UnknownMethodError, parse_method
@@ -39,8 +42,9 @@ class GeneratorSettings:
             raise GeneratorSettingsError(
                 f"generator.mode {self.mode!r} is not one of {', '.join(MODES)}; or give a spec as generator.method"
             )
-        if not isinstance(self.predict, bool):
-            raise GeneratorSettingsError(f"generator.predict must be true or false, got {self.predict!r}")
+        for flag in ("predict", "realtime"):
+            if not isinstance(getattr(self, flag), bool):
+                raise GeneratorSettingsError(f"generator.{flag} must be true or false, got {getattr(self, flag)!r}")
         for name, unit in (("rate_out", "Hz"), ("watchdog_s", "s"), ("lookahead_ms", "ms")):
             value = getattr(self, name)
             if (

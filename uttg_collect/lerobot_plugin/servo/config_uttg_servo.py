@@ -30,15 +30,13 @@ class UttgServoConfig(RobotConfig):
     #: default: the inner robot's own model when it is a uttg sim robot
     robot_model: str | None = None
     #: the trajectory generator: mode, predict, method, rate_out (commands per second to the inner robot),
-    #: watchdog_s
+    #: watchdog_s, lookahead_ms, realtime (the servo thread's scheduling, see docs/servo.md)
     generator: GeneratorSettings = field(default_factory=GeneratorSettings)
     #: the inner robot's action units: si (rad, m, gripper 0..1; uttg sim robots) or degrees (LeRobot arms
     #: with use_degrees=true: joints in degrees, gripper 0..100)
     units: str = "si"
     #: nominal rate of send_action (LeRobot's loop: --fps / --dataset.fps, or the policy's) [Hz]
     rate_in: float = 30.0
-    #: run the servo thread at real-time priority (SCHED_FIFO) where the OS allows it (see docs/servo.md)
-    realtime: bool = True
     #: connect() fails when the servo process is not ready within this time (it imports and plans) [s]
     start_timeout_s: float = 120.0
 

@@ -33,7 +33,6 @@ import numpy as np
 from uttg_collect.lerobot_plugin.servo.action_source import ActionSource
 from uttg_collect.lerobot_plugin.servo.bus_reads import BusReads
 from uttg_collect.lerobot_plugin.servo.image_slots import ImageSlots
-from uttg_collect.lerobot_plugin.servo.priority import PLANNER_PRIORITY, make_current_thread_realtime
 from uttg_collect.lerobot_plugin.servo.sim_inner import SimInner
 from uttg_collect.lerobot_plugin.servo.watchdog_brake import WatchdogBrake
 from uttg_collect.pipeline.clocks import WallClock, responsive_threads
@@ -93,6 +92,7 @@ class ServoHost:
             spec.planner.rate_out,
             spec.watchdog_s,
             max_lag_ticks=None if self.sim is not None else MAX_LAG_TICKS,
+            realtime=spec.realtime,
         )
         assert isinstance(driver, WallClockDriver)
         self.driver = driver
@@ -107,7 +107,6 @@ class ServoHost:
         self._reads = BusReads()
         self._announced = False
         self.totals: dict[str, int] = {}
-        self.realtime: bool | None = None  # the servo thread's scheduling, set on its first tick
 
     # ------------------------------------------------------------------ start
     def measured(self) -> np.ndarray | None:
@@ -140,11 +139,6 @@ class ServoHost:
 
     # ------------------------------------------------------------------ servo thread
     def on_tick(self, k: int, t: float, q: np.ndarray | None, late: float) -> bool:
-        if self.realtime is None:
-            self.realtime = self.spec.realtime and make_current_thread_realtime()
-            pid = self.driver.planner.pid
-            if self.realtime and pid is not None:
-                make_current_thread_realtime(PLANNER_PRIORITY, pid)
         try:
             return self._write(t, q)
         finally:
@@ -243,7 +237,7 @@ class ServoHost:
             "counters": self.counters(),
             "inputs": dict(self.counts.status),
             "error": self.error,
-            "realtime": self.realtime,
+            "realtime": self.driver.realtime,
             "watchdog_stops": self.brake.stops,
             "epoch": self.driver.clock.epoch,
         }

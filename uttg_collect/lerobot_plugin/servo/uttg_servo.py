@@ -141,7 +141,7 @@ class UttgServo(Robot):
             watchdog_s=generator.watchdog_s,
             lookahead_s=generator.lookahead_s,
             calibrate=calibrate,
-            realtime=self.config.realtime,
+            realtime=self.config.generator.realtime,
         )
 
     def connect(self, calibrate: bool = True) -> None:

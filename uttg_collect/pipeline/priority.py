@@ -1,4 +1,4 @@
-"""Real-time scheduling of the servo thread, where the operating system allows it.
+"""Real-time scheduling of the wall clock's servo thread and planner process, where the OS allows it.
 
 Why: on a shared machine the servo thread wakes every tick into a run queue that other processes fill; under
 the normal time-sharing policy its wake-up then waits for their time slices (measured on the 2-core VM at
@@ -29,20 +29,30 @@ def make_current_thread_realtime(priority: int = SERVO_PRIORITY, tid: int | None
     the OS refuses."""
     policy = getattr(os, "SCHED_FIFO", None)
     if policy is None:
-        logger.info("uttg_servo: no real-time scheduling on this OS; the servo runs at normal priority")
+        logger.info("uttg: no real-time scheduling on this OS; the servo runs at normal priority")
         return False
     try:
         os.sched_setscheduler(threading.get_native_id() if tid is None else tid, policy, os.sched_param(priority))
     except OSError as err:
         logger.info(
-            "uttg_servo: real-time priority refused (%s); the servo runs at normal priority. Grant it with "
+            "uttg: real-time priority refused (%s); the servo runs at normal priority. Grant it with "
             "an rtprio limit (limits.conf) or CAP_SYS_NICE for steadier ticks on a busy machine",
             err,
         )
         return False
     logger.info(
-        "uttg_servo: %s at real-time priority (SCHED_FIFO %d)",
-        "servo thread" if tid is None else f"process {tid}",
+        "uttg: %s at real-time priority (SCHED_FIFO %d)",
+        "servo thread" if tid is None else f"planner process {tid}",
         priority,
     )
+    return True
+
+
+def make_servo_realtime(planner_pid: int | None) -> bool:
+    """The calling (servo) thread at :data:`SERVO_PRIORITY` and, if that was allowed, the planner process
+    ``planner_pid`` at :data:`PLANNER_PRIORITY`; False when the OS refused."""
+    if not make_current_thread_realtime():
+        return False
+    if planner_pid is not None:
+        make_current_thread_realtime(PLANNER_PRIORITY, planner_pid)
     return True
