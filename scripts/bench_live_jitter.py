@@ -57,19 +57,20 @@ def main() -> int:
     parser.add_argument("--robot", default="aloha", help="robot parameter file (its default env and task)")
     parser.add_argument("--camera", action="store_true", help="record one 640x480 camera at 50 fps meanwhile")
     parser.add_argument("--plugin", action="store_true", help="lerobot-teleoperate's loop with the uttg teleoperator")
+    parser.add_argument("--no-realtime", action="store_true", help="--generator.realtime=false (normal priority)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     load_before = os.getloadavg()
     bare = baseline(args.rate)
     if args.plugin:
-        late, send_times, measured = plugin_ticks(args.rate, args.seconds, args.method)
+        late, send_times, measured = plugin_ticks(args.rate, args.seconds, args.method, not args.no_realtime)
         return report(args, late, send_times, measured, load_before, bare)
     cameras = ("top",) if args.camera else ()
     rig = Rig(
         RigConfig(
             robot=args.robot,
-            generator=GeneratorSettings(method=args.method, rate_out=args.rate),
+            generator=GeneratorSettings(method=args.method, rate_out=args.rate, realtime=not args.no_realtime),
             fps=50,
             cameras=cameras,
         ),
@@ -115,7 +116,7 @@ def main() -> int:
     return report(args, late, send_times, measured, load_before, bare)
 
 
-def plugin_ticks(rate: float, seconds: float, method: str) -> tuple[list, list, float]:
+def plugin_ticks(rate: float, seconds: float, method: str, realtime: bool) -> tuple[list, list, float]:
     """Lateness and send times of the uttg teleoperator's servo ticks under ``lerobot-teleoperate``'s loop."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the plugin tests' simulated leader arm
     from lerobot.processor import make_default_processors
@@ -136,7 +137,7 @@ def plugin_ticks(rate: float, seconds: float, method: str) -> tuple[list, list, 
     teleop = Uttg(
         UttgConfig(
             source=InnerLeaderSourceConfig(teleop=leader),
-            generator=GeneratorSettings(method=method, rate_out=rate),
+            generator=GeneratorSettings(method=method, rate_out=rate, realtime=realtime),
             calibration_dir=calibration,
         )
     )

@@ -74,6 +74,8 @@ def test_modes_map_to_methods() -> None:
         method_for("turbo", True)
     with pytest.raises(GeneratorSettingsError, match="generator.rate_out"):
         GeneratorSettings(rate_out=0)
+    with pytest.raises(GeneratorSettingsError, match="generator.realtime must be true or false"):
+        GeneratorSettings(realtime="yes")  # type: ignore[arg-type]
     with pytest.raises(RecordConfigError, match="--dataset.root"):
         resolve(RecordConfig(resume=True), live_source=False)
 

@@ -84,6 +84,9 @@ def test_clock_mapper_takes_the_least_delayed_sample() -> None:
     assert m.map(100.04, 0.045) == pytest.approx(0.045)
     assert m.map(100.08, 0.11) == pytest.approx(0.085)  # offset from the 5 ms sample: jitter removed
     assert m.map(100.12, 0.13) <= 0.13
+    # a burst read in one poll: equal arrival stamps still map to strictly increasing times
+    tied = [m.map(100.2 + 0.0005 * i, 0.3) for i in range(4)]
+    assert np.all(np.diff(tied) > 0) and tied[0] <= 0.3 and tied[-1] <= 0.3 + 4 * ClockMapper.MIN_STEP_S
 
 
 def test_wall_clock_sleeps_precisely() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import threading
 
 import numpy as np
@@ -16,6 +17,7 @@ from uttg_collect.pipeline.episode import EpisodeSpec
 from uttg_collect.pipeline.episode_end import EpisodeEvents
 from uttg_collect.pipeline.episode_loop import run_episode
 from uttg_collect.pipeline.frames import ListSink
+from uttg_collect.pipeline.priority import make_servo_realtime
 from uttg_collect.pipeline.rig import Rig, RigConfig
 from uttg_collect.settings import GeneratorSettings
 
@@ -162,3 +164,35 @@ def test_live_recording_through_the_recorder_process(tmp_path) -> None:
         rig.close()
     ds = LeRobotDataset("local/live", root=tmp_path / "ds", video_backend="pyav")
     assert ds.num_episodes == 1 and len(ds) == 20 and tuple(ds[5]["observation.images.top"].shape) == (3, 48, 64)
+
+
+def _policy_after_make_servo_realtime() -> tuple[bool, int]:
+    """What ``make_servo_realtime`` reports in a fresh thread, and that thread's scheduling policy after it."""
+    out: list[tuple[bool, int]] = []
+
+    def probe() -> None:
+        granted = make_servo_realtime()
+        out.append((granted, os.sched_getscheduler(threading.get_native_id())))
+
+    thread = threading.Thread(target=probe)
+    thread.start()
+    thread.join()
+    return out[0]
+
+
+def test_the_servo_thread_runs_at_real_time_priority_where_the_os_allows_and_at_normal_when_off() -> None:
+    granted, policy = _policy_after_make_servo_realtime()
+    assert policy == (os.SCHED_FIFO if granted else os.SCHED_OTHER)  # the report is what the OS did
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER  # only the calling thread changed
+    for realtime in (True, False):
+        clock = WallClock()
+        rig = Rig(
+            RigConfig(robot="aloha", cameras=(), generator=GeneratorSettings(realtime=realtime)), WaveSource(HOME)
+        )
+        rig.open_source(clock.now)
+        try:
+            result = run_episode(rig, EpisodeSpec(0, 0, 0.3), ListSink(), clock=clock)
+            assert result.reason == "time limit"
+            assert rig.driver(clock).realtime is (realtime and granted)
+        finally:
+            rig.close()

@@ -546,7 +546,11 @@ def _stamps_stay_usable(samples: list) -> None:
     mapper = ClockMapper()
     mapped = np.array([mapper.map(s.t, s.t_arrival) for s in samples])
     assert np.all(np.diff(mapped) > 0)
-    assert np.all(mapped <= np.array([s.t_arrival for s in samples]) + 1e-6)  # float resolution of 9e9 s stamps
+    # never past the arrival, but for samples that share one (a microsecond each, ties are broken in order);
+    # plus the float resolution of 9e9 s stamps
+    arrivals = np.array([s.t_arrival for s in samples])
+    ties = np.array([np.sum(arrivals[:i] >= a) for i, a in enumerate(arrivals)])
+    assert np.all(mapped <= arrivals + ClockMapper.MIN_STEP_S * ties + 1e-6)
     assert np.all(np.array([s.t_arrival for s in samples]) - mapped < 1.0)  # no sample mapped a second late
 
 

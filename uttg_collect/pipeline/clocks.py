@@ -78,7 +78,7 @@ class ClockMapper:
     offset may creep up by ``drift`` seconds per second so that a slowly drifting sender clock is followed.
     Mapped stamps strictly increase (the follower needs that): when a less-delayed sample lowers the offset by
     more than the stamps' spacing (a burst sent 0.5 ms apart, delays jittering by ms), it is mapped just after
-    the previous one, never past its own arrival.
+    the previous one; only samples that share an arrival stamp are mapped past it, by ``MIN_STEP_S`` each.
     """
 
     #: the least spacing of two mapped stamps [s]
@@ -101,7 +101,8 @@ class ClockMapper:
         else:
             self._offset = min(self._offset + self.drift * max(0.0, arrival - self._last_arrival), candidate)
         self._last_arrival = arrival
-        mapped = min(max(stamp + self._offset, self._last_mapped + self.MIN_STEP_S), arrival)
+        # order first: two samples can share an arrival stamp (one poll), and the follower refuses a tie
+        mapped = max(min(stamp + self._offset, arrival), self._last_mapped + self.MIN_STEP_S)
         self._last_mapped = mapped
         return mapped
 

@@ -4,10 +4,9 @@
   arrives (IK of pose samples happens there), so planning follows the input, as in the paper;
 - planner process (:mod:`planner_process`): computes each tick's command ``lookahead`` ticks ahead of the
   wall clock into shared memory, so a slow plan never delays a tick nor holds this process's GIL;
-- servo thread (``uttg-servo``), at real-time priority where the OS allows it (:mod:`priority`; the planner
-  process too): at each tick ``t_k`` it takes tick ``k``'s command (or continues the
-  published plan when the planner fell behind), through the output guard, records what the planner did
-  with the inputs, checks the source and the watchdog, and hands the command to ``on_tick`` — which steps a
+- servo thread (``uttg-servo``, real-time where the OS allows it, :mod:`priority`): at each tick ``t_k`` it
+  takes tick ``k``'s command (or continues the published plan when the planner fell behind), through the
+  output guard, records what the planner did with the inputs, checks the source and the watchdog, and hands the command to ``on_tick`` — which steps a
   simulation and records frames (``uttg-record``) or publishes the command (the LeRobot teleoperator).
 
 ``on_tick`` runs on the servo thread and may start a new episode from there (``start_episode``).
@@ -67,7 +66,7 @@ class WallClockDriver:
     ) -> None:
         """``max_lag_ticks``: a servo this many ticks late skips to the current tick instead of catching up
         (for a robot that only takes the newest command); None: every tick is run. ``realtime``: ask for
-        real-time scheduling of the servo thread and the planner process (:mod:`priority`)."""
+        real-time scheduling of the servo thread (:mod:`priority`)."""
         if not isinstance(pipeline.planner, PlannerProcess):
             raise TypeError("the wall clock plans in a child process: give the pipeline a PlannerProcess")
         self.pipeline = pipeline
@@ -118,7 +117,7 @@ class WallClockDriver:
     def _servo(self, on_tick: OnTick) -> None:
         p, board, dt = self.pipeline, self.planner.board, self.dt
         if self.realtime is None:
-            self.realtime = self.wants_realtime and make_servo_realtime(self.planner.pid)
+            self.realtime = self.wants_realtime and make_servo_realtime()
         k = self._k0
         while not self._stop.is_set():
             t = k * dt

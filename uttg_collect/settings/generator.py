@@ -31,8 +31,8 @@ class GeneratorSettings:
     #: wall clock: how far ahead of the servo the planner computes each command; latency every input pays,
     #: slack for slow re-plans and a busy machine [ms]
     lookahead_ms: float = 20.0
-    #: wall clock: run the servo thread and the planner process at real-time priority (SCHED_FIFO) where the
-    #: OS allows it (root, CAP_SYS_NICE or an rtprio limit); otherwise they run at normal priority, logged once
+    #: wall clock: run the servo thread at real-time priority (SCHED_FIFO) where the OS allows it (root,
+    #: CAP_SYS_NICE or an rtprio limit); otherwise it runs at normal priority, logged once
     realtime: bool = True
 
     def __post_init__(self) -> None:
