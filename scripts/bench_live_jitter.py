@@ -25,6 +25,7 @@ import logging
 import os
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -36,17 +37,34 @@ import uttg_collect.envs  # noqa: F401  (headless GL before mujoco)
 from uttg_collect.pipeline.clocks import WallClock
 from uttg_collect.pipeline.episode import EpisodeSpec
 from uttg_collect.pipeline.episode_loop import run_episode
+from uttg_collect.pipeline.priority import make_servo_realtime
 from uttg_collect.pipeline.rig import Rig, RigConfig
 from uttg_collect.settings import GeneratorSettings
 from uttg_collect.sources.scripted.operator import ScriptedSource
 
 
-def baseline(rate: float, seconds: float = 3.0) -> dict:
-    """The machine's own scheduling noise: lateness of a bare sleep_until loop, nothing else running."""
-    clock = WallClock()
-    clock.start()
-    late = 1e3 * np.array([clock.sleep_until(k / rate) for k in range(1, int(seconds * rate))])
-    return {"p50": float(np.percentile(late, 50)), "p99": float(np.percentile(late, 99)), "max": float(late.max())}
+def baseline(rate: float, seconds: float = 3.0, realtime: bool = False) -> dict:
+    """The machine's own scheduling noise: lateness of a bare sleep_until loop, nothing else running (on a
+    thread of its own, at the servo's real-time priority when ``realtime``)."""
+    out: dict = {}
+
+    def loop() -> None:
+        out["realtime"] = realtime and make_servo_realtime()
+        clock = WallClock()
+        clock.start()
+        late = 1e3 * np.array([clock.sleep_until(k / rate) for k in range(1, int(seconds * rate))])
+        out.update(
+            p50=float(np.percentile(late, 50)),
+            p99=float(np.percentile(late, 99)),
+            max=float(late.max()),
+            over_1ms=int(np.sum(late > 1.0)),
+            over_2ms=int(np.sum(late > 2.0)),
+        )
+
+    thread = threading.Thread(target=loop)
+    thread.start()
+    thread.join()
+    return out
 
 
 def main() -> int:
@@ -58,10 +76,21 @@ def main() -> int:
     parser.add_argument("--camera", action="store_true", help="record one 640x480 camera at 50 fps meanwhile")
     parser.add_argument("--plugin", action="store_true", help="lerobot-teleoperate's loop with the uttg teleoperator")
     parser.add_argument("--no-realtime", action="store_true", help="--generator.realtime=false (normal priority)")
+    parser.add_argument(
+        "--bare", action="store_true", help="only the bare sleep loop, for --seconds (what the machine itself allows)"
+    )
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     load_before = os.getloadavg()
+    if args.bare:
+        bare = baseline(args.rate, args.seconds, realtime=not args.no_realtime)
+        print(
+            f"bare sleep loop, {args.seconds:g} s at {args.rate:g} Hz, real-time {bare['realtime']}: p50 {bare['p50']:.3f} "
+            f"ms, p99 {bare['p99']:.3f} ms, max {bare['max']:.2f} ms; {bare['over_1ms']} ticks > 1 ms late, "
+            f"{bare['over_2ms']} > 2 ms; load {load_before[0]:.2f} -> {os.getloadavg()[0]:.2f}"
+        )
+        return 0
     bare = baseline(args.rate)
     if args.plugin:
         late, send_times, measured = plugin_ticks(args.rate, args.seconds, args.method, not args.no_realtime)
