@@ -6,8 +6,9 @@
   wall clock into shared memory, so a slow plan never delays a tick nor holds this process's GIL;
 - servo thread (``uttg-servo``, real-time where the OS allows it, :mod:`priority`): at each tick ``t_k`` it
   takes tick ``k``'s command (or continues the published plan when the planner fell behind), through the
-  output guard, records what the planner did with the inputs, checks the source and the watchdog, and hands the command to ``on_tick`` — which steps a
-  simulation and records frames (``uttg-record``) or publishes the command (the LeRobot teleoperator).
+  output guard, records what the planner did with the inputs, checks the source and the watchdog, and hands
+  the command to ``on_tick`` — which steps a simulation and records frames (``uttg-record``) or publishes the
+  command (the LeRobot teleoperator).
 
 ``on_tick`` runs on the servo thread and may start a new episode from there (``start_episode``).
 """
