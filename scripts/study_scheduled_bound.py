@@ -26,10 +26,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+# the Grams are many small products: BLAS threads cost more than they bring (10-30x here), and the study shares
+# the machine
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
@@ -184,18 +190,15 @@ class BankProblem(Problem):
         rate_in: float,
         rate_out: float,
         taps: int,
-        speed_smooth_ms: float = 0.0,
     ) -> None:
         super().__init__(episodes, joints, rate_in, rate_out, taps, "raw", 1e-5)
         self.joints = joints
-        self.speeds: list[np.ndarray] = []  # per episode (M, J_all) oracle speed at each output tick
-        for ep, stream, _, x, _, _ in self.items:
-            ticks = float(stream.stamps[0]) + np.arange(x.shape[0]) / rate_out
-            self.speeds.append(oracle_speed(ep, ticks, speed_smooth_ms))
         # the dense LTI regressors are not needed: the bank's terms are built from the input history
         self.items = [(ep, s, t, x.shape[0], ref, valid) for ep, s, t, x, ref, valid in self.items]
+        self._speeds: dict[float, list[np.ndarray]] = {}
         self.edges: list[float] = []
         self.soft = False
+        self.smooth_ms = 0.0
         self._terms: dict[tuple, Term] = {}
         self._grams: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -203,10 +206,29 @@ class BankProblem(Problem):
     def classes(self) -> int:
         return len(self.edges) + 1
 
-    def set_edges(self, edges: list[float], soft: bool = False) -> None:
-        """Switch the bank to these speed-bin edges (rad/s), hard bins or soft (blended) nodes."""
+    def oracle(self, smooth_ms: float) -> list[np.ndarray]:
+        """Per episode (M, J_all): the oracle speed at each output tick (Gaussian sigma ``smooth_ms``), cached."""
+        if smooth_ms not in self._speeds:
+            self._speeds[smooth_ms] = [
+                oracle_speed(ep, float(stream.stamps[0]) + np.arange(m) / self.rate_out, smooth_ms)
+                for ep, stream, _, m, _, _ in self.items
+            ]
+        return self._speeds[smooth_ms]
+
+    @property
+    def speeds(self) -> list[np.ndarray]:
+        return self.oracle(self.smooth_ms)
+
+    def pooled(self, smooth_ms: float) -> np.ndarray:
+        """All arm-joint oracle speeds of all ticks, flat."""
+        return np.concatenate([s[:, self.joints].reshape(-1) for s in self.oracle(smooth_ms)])
+
+    def set_edges(self, edges: list[float], soft: bool = False, smooth_ms: float = 0.0) -> None:
+        """Switch the bank to these speed-bin edges (rad/s), hard bins or soft (blended) nodes, and the oracle
+        speed's smoothing."""
         self.edges = sorted(edges)
         self.soft = soft and len(self.edges) > 0
+        self.smooth_ms = smooth_ms if self.edges else 0.0
         pooled = np.concatenate([s[:, self.joints].reshape(-1) for s in self.speeds])
         members = self.members(pooled)  # (N, C)
         mean = (members * pooled[:, None]).sum(axis=0) / np.maximum(members.sum(axis=0), 1e-12)
@@ -242,7 +264,7 @@ class BankProblem(Problem):
         return cls * self.ratio + phase[:, None, None], share
 
     def key(self, kind: str, delay_steps: int = 0) -> tuple:
-        return (tuple(self.edges), self.soft, kind, delay_steps if kind == "track" else 0)
+        return (tuple(self.edges), self.soft, self.smooth_ms, kind, delay_steps if kind == "track" else 0)
 
     def term(self, kind: str, delay_steps: int = 0) -> Term:
         """The acceleration, jerk or tracking (at ``delay_steps``) term of the current bank, built once."""
@@ -487,7 +509,13 @@ def main() -> int:
         "then equal-count bins of the moving samples)",
     )
     parser.add_argument(
-        "--speed-smooth-ms", type=float, default=0.0, help="Gaussian sigma of the oracle speed (0: raw differences)"
+        "--hard-smooth-ms", type=float, default=0.0, help="Gaussian sigma of the hard banks' oracle speed (0: raw)"
+    )
+    parser.add_argument(
+        "--soft-smooth-ms",
+        type=float,
+        default=400.0,
+        help="Gaussian sigma of the soft banks' oracle speed (centred: the oracle sees the motion around the tick)",
     )
     parser.add_argument("--delays-ms", default=None, help="design delays (default 0 .. 2.5 input periods)")
     parser.add_argument("--betas", default="1e4,1e5,1e6,1e7,1e8")
@@ -512,29 +540,27 @@ def main() -> int:
     limits, joints = robot.action_limits(), np.asarray(robot.arm_indices)
     episodes = load_joint_stream(args.input)[: args.episodes]
     taps = args.taps or int(math.ceil(0.48 * args.rate_in))
-    prob = BankProblem(episodes, joints, args.rate_in, args.rate_out, taps, args.speed_smooth_ms)
+    prob = BankProblem(episodes, joints, args.rate_in, args.rate_out, taps)
     step_ms = 1000.0 / args.rate_out
     period_ms = 1000.0 / args.rate_in
     delays = (
         floats(args.delays_ms) if args.delays_ms else [step_ms * s for s in range(int(2.5 * period_ms / step_ms) + 1)]
     )
-    pooled = np.concatenate([s[:, joints].reshape(-1) for s in prob.speeds])
-    edge_sets = (
-        [floats(args.speed_edges)]
-        if args.speed_edges
-        else [default_edges(pooled, int(c)) for c in args.classes.split(",")]
-    )
-    banks: dict[str, tuple[list[float], bool]] = {}  # label -> (edges, soft)
-    for edges in edge_sets:
+    banks: dict[str, tuple[list[float], bool, float]] = {}  # label -> (edges, soft, speed smoothing ms)
+    for c in (int(x) for x in args.classes.split(",")):
         for schedule in args.schedule.split(","):
+            soft = schedule == "soft"
+            smooth = args.soft_smooth_ms if soft else args.hard_smooth_ms
+            edges = floats(args.speed_edges) if args.speed_edges else default_edges(prob.pooled(smooth), c)
             label = "LTI" if not edges else f"{len(edges) + 1} {schedule}"
-            banks.setdefault(label, (edges, schedule == "soft" and bool(edges)))
+            banks.setdefault(label, (edges, soft and bool(edges), smooth if edges else 0.0))
     shares = {}
-    for label, (edges, soft) in banks.items():
-        prob.set_edges(edges, soft)
-        shares[label] = prob.members(pooled).mean(axis=0)
+    for label, (edges, soft, smooth) in banks.items():
+        prob.set_edges(edges, soft, smooth)
+        shares[label] = prob.members(prob.pooled(smooth)).mean(axis=0)
         print(
-            f"{label}: edges {[round(x, 3) for x in edges]} rad/s, class shares {np.round(shares[label], 3).tolist()}"
+            f"{label}: edges {[round(x, 3) for x in edges]} rad/s (speed sigma {smooth:g} ms), "
+            f"class shares {np.round(shares[label], 3).tolist()}"
         )
 
     prob.set_edges([])
@@ -566,8 +592,8 @@ def main() -> int:
         f"{'bank':>7} {'D ms':>5} {'beta':>6} {'gamma':>6} {'irls':>4} {'pow':>4} {'MAVr':>6} {'jerkr':>6} "
         f"{'lat ms':>7} {'err mrad':>8}"
     )
-    for label, (edges, soft) in banks.items():
-        prob.set_edges(edges, soft)
+    for label, (edges, soft, smooth) in banks.items():
+        prob.set_edges(edges, soft, smooth)
         powers = floats(args.powers) if edges else [0.0]
         for d_ms in delays:
             steps = int(round(d_ms / step_ms))
@@ -580,6 +606,7 @@ def main() -> int:
                             bank=label,
                             classes=len(edges) + 1,
                             soft=soft,
+                            speed_sigma_ms=smooth,
                             edges=edges,
                             delay_ms=d_ms,
                             beta=beta,
@@ -612,7 +639,7 @@ def main() -> int:
             break
         for i in todo:
             r = rows[i]
-            prob.set_edges(r["edges"], r["soft"])
+            prob.set_edges(r["edges"], r["soft"], r["speed_sigma_ms"])
             exact = prob.score_bank(fits[i], limits)
             deviation = max(deviation, abs(exact["latency_ms"] - r["latency_ms"]), abs(exact["mav"] - r["mav"]))
             r.update(exact, scored="score_run", screen_latency_ms=r["latency_ms"])
@@ -637,7 +664,10 @@ def main() -> int:
                 {
                     "linear": linear,
                     "one_euro": euro,
-                    "banks": {k: {"edges": e, "soft": s, "shares": shares[k].tolist()} for k, (e, s) in banks.items()},
+                    "banks": {
+                        k: {"edges": e, "soft": s, "speed_sigma_ms": sm, "shares": shares[k].tolist()}
+                        for k, (e, s, sm) in banks.items()
+                    },
                     "taps": taps,
                     "rows": rows,
                     "verdicts": verdict,
