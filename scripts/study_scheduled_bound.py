@@ -2,23 +2,29 @@
 
 Why: a speed-adaptive method (One Euro and the like) is a causal linear filter whose coefficients change with
 the operator's speed. Giving each output sample of each joint the FIR of its speed class, with the class picked
-by an *oracle* from the true speed in the recording, bounds what such adaptation can do with an estimated speed
-(up to the bank's class count and filter length). ``--classes 1`` is ``study_causal_bound.py``'s causal-LTI fit.
+by an *oracle* from the true speed in the recording, approximates from above what such adaptation can do with an
+estimated speed (up to the bank's class count and filter length; One Euro itself is checked on the same axes).
+``--classes 1`` is ``study_causal_bound.py``'s causal-LTI fit.
 
 The filter: output n = k*R + p (phase p of input period k) of joint j is ``y[n, j] = sum_i W[c, p, i] u[k-i, j]``
 with c = c(n, j) the class of the true speed |dq_j/dt| at the tick, DC gain 1 per (class, phase), weights shared
-by the joints. The weights of all classes minimize one objective over all episodes and arm joints,
+by the joints. ``--schedule hard`` uses the speed's bin; ``soft`` blends the filters of the two nearest class
+nodes linearly in speed (the filter, and so the output, then changes continuously with the speed: a hard
+switch between two filters whose outputs differ is a position step). The weights of all classes minimize one
+objective over all episodes and arm joints,
 
-    mean((D2 y / dt^2)^2) + gamma * mean((D3 y / dt^3)^2) + beta * mean((y(t_i + D) - u_i)^2),
+    mean((D2 y / dt^2)^2) + gamma * mean((D3 y / dt^3)^2) + beta * mean(s_c * (y(t_i + D) - u_i)^2),
 
-where the differences run across output samples of different classes, so the classes are fitted together
-(stacked regressors of size C*R*taps). Optional IRLS passes turn the acceleration and tracking terms into the
-metrics' absolute values (the jerk term stays squared: its metric is an RMS). Each fit is run on every episode
-and scored with ``uttg_collect.evaluation.stream.score_run``; the weights are fitted on the episodes they are
-scored on, so the frontier is optimistic. One Euro + linear runs through the benchmark on the same episodes.
+with s_c = (class speed / fastest class speed)^power (power 0: one beta for all). The differences run across
+output samples of different classes, so the classes are fitted together (stacked regressors of size C*R*taps).
+Optional IRLS passes turn the acceleration and tracking terms into the metrics' absolute values (the jerk term
+stays squared: its metric is an RMS). Every fit is screened with a vectorized copy of ``score_run``'s metrics;
+the fits on a frontier or behind a verdict are scored with ``uttg_collect.evaluation.stream.score_run`` itself.
+The weights are fitted on the episodes they are scored on, so the frontier is optimistic. One Euro + linear
+runs through the benchmark on the same episodes.
 
-    uv run python scripts/study_scheduled_bound.py --input <recordings.npz> --rate-in 25 --json bound_25.json \
-        --png docs/bound_scheduled_25.png
+    uv run python scripts/study_scheduled_bound.py --input <recordings.npz> --rate-in 25 --classes 1,3,5 \\
+        --schedule hard,soft --json bound_25.json --png docs/bound_scheduled_25.png
 """
 
 from __future__ import annotations
@@ -448,6 +454,7 @@ def plot(path: Path, title: str, rows: list[dict], euro: dict[str, dict], target
 
     budgets = sorted({t.jerk for t in targets}) + [math.inf]
     banks = list(dict.fromkeys(r["bank"] for r in rows))
+    palette = ["C0", "C1", "C4", "C5", "C6", "C8", "C9"]  # C2: the target boxes, C3: One Euro
     fig, axes = plt.subplots(1, len(budgets), figsize=(5.2 * len(budgets), 4.6), sharey=True)
     for ax, budget in zip(np.atleast_1d(axes), budgets):
         for k, bank in enumerate(banks):
@@ -456,7 +463,15 @@ def plot(path: Path, title: str, rows: list[dict], euro: dict[str, dict], target
                 x, y = zip(*front)
                 lti = bank == "LTI"
                 label = "causal-LTI frontier" if lti else f"scheduled frontier, {bank}"
-                ax.plot(x, y, "--" if lti else "-", color="k" if lti else f"C{k}", lw=1.4, label=label)
+                ax.plot(
+                    x,
+                    y,
+                    "--" if lti else "-o",
+                    color="k" if lti else palette[k % len(palette)],
+                    lw=1.4,
+                    ms=3,
+                    label=label,
+                )
         for name, r in euro.items():
             inside = r["jerk_ratio"] <= budget
             ax.plot(
@@ -505,8 +520,8 @@ def main() -> int:
     parser.add_argument(
         "--speed-edges",
         default=None,
-        help=f"bin edges [rad/s] of one bank, e.g. 0.06,0.23 (default per class count: rest below {REST_SPEED}, "
-        "then equal-count bins of the moving samples)",
+        help=f"bin edges [rad/s] of every bank but the LTI one (--classes 1), e.g. 0.06,0.23 (default per class "
+        f"count: rest below {REST_SPEED}, then equal-count bins of the moving samples; soft: nodes 0 and the edges)",
     )
     parser.add_argument(
         "--hard-smooth-ms", type=float, default=0.0, help="Gaussian sigma of the hard banks' oracle speed (0: raw)"
@@ -551,7 +566,10 @@ def main() -> int:
         for schedule in args.schedule.split(","):
             soft = schedule == "soft"
             smooth = args.soft_smooth_ms if soft else args.hard_smooth_ms
-            edges = floats(args.speed_edges) if args.speed_edges else default_edges(prob.pooled(smooth), c)
+            if c == 1:
+                edges = []
+            else:
+                edges = floats(args.speed_edges) if args.speed_edges else default_edges(prob.pooled(smooth), c)
             label = "LTI" if not edges else f"{len(edges) + 1} {schedule}"
             banks.setdefault(label, (edges, soft and bool(edges), smooth if edges else 0.0))
     shares = {}
