@@ -94,8 +94,9 @@ def fast_score(run: FollowerRun, ref_t: np.ndarray, ref_q: np.ndarray, rate_out:
     """``score_run``'s MAV, jerk RMS, latency and error for a uniform output grid, with the 601-lag search in one
     vectorized pass instead of one ``np.interp`` per lag and joint (about 30 times faster).
 
-    Why: the sweep has thousands of fits; this screens them, and the fits on a frontier are re-scored with
-    ``score_run`` itself (the two agree to rounding, which the study prints).
+    Why: the sweep has thousands of fits; this screens them, and the fits behind a verdict (``--rescore frontier``:
+    and every frontier point) are scored again with ``score_run`` itself (the two agree to rounding, which the
+    study prints).
     """
     dt = 1.0 / rate_out
     lo, hi = ref_t[0] + EDGE_S, ref_t[-1] - EDGE_S
@@ -543,6 +544,12 @@ def main() -> int:
     parser.add_argument("--irls", default="0,2", help="IRLS passes toward the absolute-value metrics, per fit")
     parser.add_argument("--one-euro", default=",".join(ONE_EURO), help="One Euro specs to place (empty: none)")
     parser.add_argument(
+        "--rescore",
+        choices=("verdicts", "frontier"),
+        default="verdicts",
+        help="which screened fits to score again with score_run (the screen agrees with it to rounding)",
+    )
+    parser.add_argument(
         "--exact-all", action="store_true", help="score every fit with score_run (default: only the frontier's)"
     )
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
@@ -643,15 +650,16 @@ def main() -> int:
                         )
     targets = TARGETS.get(args.rate_in, [])
     budgets = sorted({t.jerk for t in targets} | {math.inf})
-    # every fit a frontier or a verdict rests on is scored with score_run itself, until none is left unscored
+    # every fit a verdict (and with --rescore frontier, a frontier) rests on is scored with score_run itself
     deviation = 0.0
     while True:
         verdict = verdicts(rows, targets, linear, list(banks))
         wanted = {id(v[k]) for v in verdict for k in ("best", "fastest") if v[k] is not None}
-        for label in banks:
-            mine = [r for r in rows if r["bank"] == label]
-            for budget in budgets:
-                wanted |= {id(r) for r in frontier_rows(mine, budget)}
+        if args.rescore == "frontier":
+            for label in banks:
+                mine = [r for r in rows if r["bank"] == label]
+                for budget in budgets:
+                    wanted |= {id(r) for r in frontier_rows(mine, budget)}
         todo = [i for i, r in enumerate(rows) if id(r) in wanted and r["scored"] == "screen"]
         if not todo:
             break
@@ -663,7 +671,7 @@ def main() -> int:
             r.update(exact, scored="score_run", screen_latency_ms=r["latency_ms"])
             ratios(r, linear)
     print(
-        f"re-scored {sum(r['scored'] == 'score_run' for r in rows)} frontier fits with score_run; largest "
+        f"re-scored {sum(r['scored'] == 'score_run' for r in rows)} fits with score_run; largest "
         f"difference to the screen: {deviation:.2e} (ms or rad/s^2)"
     )
     for v in verdict:
