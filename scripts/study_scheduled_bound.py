@@ -91,8 +91,8 @@ def oracle_speed(ep: Episode, ticks: np.ndarray, smooth_ms: float = 0.0) -> np.n
 
 
 def fast_score(run: FollowerRun, ref_t: np.ndarray, ref_q: np.ndarray, rate_out: float, joints: np.ndarray) -> dict:
-    """``score_run``'s MAV, jerk RMS, latency and error for a uniform output grid, with the 601-lag search in one
-    vectorized pass instead of one ``np.interp`` per lag and joint (about 30 times faster).
+    """``score_run``'s MAV, jerk RMS, latency and error for a uniform output grid, the 601-lag search vectorized
+    and coarse-to-fine instead of one ``np.interp`` per lag and joint (about 100 times faster).
 
     Why: the sweep has thousands of fits; this screens them, and the fits behind a verdict (``--rescore frontier``:
     and every frontier point) are scored again with ``score_run`` itself (the two agree to rounding, which the
@@ -114,8 +114,18 @@ def fast_score(run: FollowerRun, ref_t: np.ndarray, ref_q: np.ndarray, rate_out:
         f = (x - i)[..., None]
         return np.abs(y[i] + f * (y[i + 1] - y[i]) - r_q[None]).mean(axis=(1, 2))
 
-    err = errors(lags)
+    # coarse (every 10th lag) then every lag within two coarse steps of the coarse minimum: the mean error is
+    # unimodal in the lag for these filters; the verdict fits are checked against score_run's full search
+    err = np.full(len(lags), np.inf)
+    err[::10] = errors(lags[::10])
+    c = int(np.argmin(err))
+    near = np.arange(max(c - 20, 0), min(c + 21, len(lags)))
+    err[near] = errors(lags[near])
     k = int(np.argmin(err))
+    edge = [i for i in (k - 1, k + 1) if 0 <= i < len(lags) and not np.isfinite(err[i])]
+    if edge:  # not unimodal after all: the full search
+        err = errors(lags)
+        k = int(np.argmin(err))
     best = lags[k]
     if 0 < k < len(lags) - 1:
         e0, e1, e2 = err[k - 1 : k + 2]
@@ -445,6 +455,47 @@ def verdicts(rows: list[dict], targets: list[Target], linear: dict, banks: list[
     return out
 
 
+def report(verdict: list[dict]) -> None:
+    """One line per operating point and bank."""
+    for v in verdict:
+        best, fast = v["best_mav_ratio"], v["latency_for_mav_ms"]
+        print(
+            f"{v['target']:>6} {v['bank']:>7}: jerk <= {v['jerk_budget']:g} x, latency <= {v['latency_max_ms']:.0f} ms: "
+            f"lowest MAV {'-' if best is None else f'{best:.3f}'} x; MAV <= {v['mav_target']:g} x needs "
+            f"{'-' if fast is None else f'{fast:.1f}'} ms"
+        )
+
+
+def merge(paths: list[Path], out: Path | None, png: Path | None, episodes: int | str) -> int:
+    """Combine the JSONs of runs over different banks (same recordings, rate and episodes): verdicts, one PNG.
+
+    Why: a bank's sweep takes minutes to an hour; run one bank per invocation and draw them together.
+    """
+    runs = [json.loads(p.read_text()) for p in paths]
+    first = runs[0]
+    for p, r in zip(paths, runs):
+        same = r["args"]["rate_in"] == first["args"]["rate_in"] and r["args"]["episodes"] == first["args"]["episodes"]
+        if not same or abs(r["linear"]["mav"] - first["linear"]["mav"]) > 1e-12:
+            raise SystemExit(f"{p}: another rate, episode set or recording than {paths[0]}")
+    rows = [row for r in runs for row in r["rows"]]
+    euro = next((r["one_euro"] for r in runs if r["one_euro"]), {})
+    banks = {k: v for r in runs for k, v in r["banks"].items()}
+    rate, taps = first["args"]["rate_in"], first["taps"]
+    verdict = verdicts(rows, TARGETS.get(rate, []), first["linear"], list(banks))
+    report(verdict)
+    if out:
+        merged = {"linear": first["linear"], "one_euro": euro, "banks": banks, "taps": taps, "rows": rows}
+        merged |= {"verdicts": verdict, "seconds": sum(r["seconds"] for r in runs), "merged": [str(p) for p in paths]}
+        out.write_text(json.dumps(merged, indent=1))
+    if png:
+        title = (
+            f"{episodes} dev episodes, {rate:g} Hz in, {first['args']['rate_out']:g} Hz out, {taps} taps "
+            "(fitted and scored on the same episodes)"
+        )
+        plot(png, title, rows, euro, TARGETS.get(rate, []), first["linear"])
+    return 0
+
+
 def plot(path: Path, title: str, rows: list[dict], euro: dict[str, dict], targets: list[Target], linear: dict) -> None:
     """MAV ratio against latency, one panel per jerk budget: LTI and scheduled frontiers, One Euro, target boxes."""
     import matplotlib
@@ -508,7 +559,7 @@ def floats(text: str) -> list[float]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--input", required=True, type=Path, help="joint recording .npz (timestamp, action, ...)")
+    parser.add_argument("--input", type=Path, help="joint recording .npz (timestamp, action, ...)")
     parser.add_argument("--rate-in", type=float, default=25.0)
     parser.add_argument("--rate-out", type=float, default=200.0)
     parser.add_argument("--taps", type=int, default=None, help="input samples per filter (default ~0.5 s)")
@@ -555,7 +606,19 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--png", type=Path, default=None)
+    parser.add_argument(
+        "--merge",
+        type=Path,
+        nargs="+",
+        default=None,
+        help="no fitting: combine these --json outputs (one bank each) into --json and --png",
+    )
     args = parser.parse_args()
+    if args.merge:
+        count = len(load_joint_stream(args.input)[: args.episodes]) if args.input else "all"
+        return merge(args.merge, args.json, args.png, count)
+    if args.input is None:
+        parser.error("--input is required (unless --merge)")
 
     begin = time.perf_counter()
     robot = load_robot("aloha")
@@ -674,13 +737,7 @@ def main() -> int:
         f"re-scored {sum(r['scored'] == 'score_run' for r in rows)} fits with score_run; largest "
         f"difference to the screen: {deviation:.2e} (ms or rad/s^2)"
     )
-    for v in verdict:
-        best, fast = v["best_mav_ratio"], v["latency_for_mav_ms"]
-        print(
-            f"{v['target']:>6} {v['bank']:>7}: jerk <= {v['jerk_budget']:g} x, latency <= {v['latency_max_ms']:.0f} ms: "
-            f"lowest MAV {'-' if best is None else f'{best:.3f}'} x; MAV <= {v['mav_target']:g} x needs "
-            f"{'-' if fast is None else f'{fast:.1f}'} ms"
-        )
+    report(verdict)
     seconds = time.perf_counter() - begin
     print(f"total {seconds:.0f} s")
     if args.json:
