@@ -513,13 +513,13 @@ def plot(path: Path, title: str, rows: list[dict], euro: dict[str, dict], target
             front = envelope([r for r in rows if r["bank"] == bank], budget)
             if front:
                 x, y = zip(*front)
-                lti = bank == "LTI"
-                label = "causal-LTI frontier" if lti else f"scheduled frontier, {bank}"
+                lti = bank.startswith("LTI")
+                label = f"causal-LTI frontier{bank[3:]}" if lti else f"scheduled frontier, {bank}"
                 ax.plot(
                     x,
                     y,
                     "--" if lti else "-o",
-                    color="k" if lti else palette[k % len(palette)],
+                    color=("k" if bank == "LTI" else "0.55") if lti else palette[k % len(palette)],
                     lw=1.4,
                     ms=3,
                     label=label,
@@ -606,6 +606,7 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=None, help="use only the first N episodes")
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--png", type=Path, default=None)
+    parser.add_argument("--tag", default="", help="appended to the bank labels, e.g. ', 10 taps'")
     parser.add_argument(
         "--merge",
         type=Path,
@@ -640,7 +641,7 @@ def main() -> int:
                 edges = []
             else:
                 edges = floats(args.speed_edges) if args.speed_edges else default_edges(prob.pooled(smooth), c)
-            label = "LTI" if not edges else f"{len(edges) + 1} {schedule}"
+            label = ("LTI" if not edges else f"{len(edges) + 1} {schedule}") + args.tag
             banks.setdefault(label, (edges, soft and bool(edges), smooth if edges else 0.0))
     shares = {}
     for label, (edges, soft, smooth) in banks.items():
