@@ -227,7 +227,7 @@ class BankProblem(Problem):
         """Per episode (M, J_all): the oracle speed at each output tick (Gaussian sigma ``smooth_ms``), cached."""
         if smooth_ms not in self._speeds:
             self._speeds[smooth_ms] = [
-                oracle_speed(ep, float(stream.stamps[0]) + np.arange(m) / self.rate_out, smooth_ms)
+                oracle_speed(ep, float(stream.stamps[0]) + np.arange(int(m)) / self.rate_out, smooth_ms)
                 for ep, stream, _, m, _, _ in self.items
             ]
         return self._speeds[smooth_ms]
@@ -355,7 +355,7 @@ class BankProblem(Problem):
         size = blocks * self.taps
         constraint = np.kron(np.eye(blocks), np.ones((1, self.taps)))
         weights = None
-        w = np.zeros(size)
+        w: np.ndarray = np.zeros(size)
         for _ in range(irls + 1):
             gram, rhs = self.bank_normal(delay_steps, beta, gamma, power, weights)
             scale = np.trace(gram) / size
@@ -378,9 +378,9 @@ class BankProblem(Problem):
         for (ep, stream, truth, m, _, _), speed in zip(self.items, self.speeds):
             h = history(stream.values, self.taps)  # (K, taps, J_all)
             blk, share = self.blocks(speed)  # (M, J_all, G)
-            hn = h[np.arange(m) // self.ratio]  # (M, taps, J_all)
+            hn = h[np.arange(int(m)) // self.ratio]  # (M, taps, J_all)
             y = np.einsum("njg,njgi,nij->nj", share, wb[blk], hn)
-            ticks = float(stream.stamps[0]) + np.arange(m) / self.rate_out
+            ticks = float(stream.stamps[0]) + np.arange(int(m)) / self.rate_out
             keep = ticks <= float(ep.times[-1]) + 1e-9
             yield ep, stream, truth, FollowerRun(ticks[keep], y[keep], np.zeros(0), 0)
 
@@ -478,7 +478,7 @@ def merge(paths: list[Path], out: Path | None, png: Path | None, episodes: int |
         if not same or abs(r["linear"]["mav"] - first["linear"]["mav"]) > 1e-12:
             raise SystemExit(f"{p}: another rate, episode set or recording than {paths[0]}")
     rows = [row for r in runs for row in r["rows"]]
-    euro = next((r["one_euro"] for r in runs if r["one_euro"]), {})
+    euro: dict[str, dict] = next((r["one_euro"] for r in runs if r["one_euro"]), {})
     banks = {k: v for r in runs for k, v in r["banks"].items()}
     rate, taps = first["args"]["rate_in"], first["taps"]
     verdict = verdicts(rows, TARGETS.get(rate, []), first["linear"], list(banks))
