@@ -163,8 +163,8 @@ class Term:
         order = np.argsort(_encode(idx), kind="stable")
         self.order = order
         self.members = np.zeros((0, 0))  # tracking rows: (N, C) class shares of the row's sample, in this order
-        self.h = h[order]  # (N, S+1, taps), coefficients folded in
-        self.idx = idx[order]  # (N, S+1)
+        self.h = h[order]  # (N, (S+1)*G, taps): G = 1 (hard) or 2 (soft) blocks per sample, coefficients folded in
+        self.idx = idx[order]  # (N, (S+1)*G)
         self.base = base[order]  # (N,) 1 / (rows of its episode * episodes)
         self.target = target[order]  # (N,)
         self.taps = taps
@@ -192,9 +192,10 @@ class Term:
 
 
 def _encode(idx: np.ndarray) -> np.ndarray:
-    """One integer per row for its tuple of blocks."""
-    base = int(idx.max()) + 1 if idx.size else 1
-    return (idx * base ** np.arange(idx.shape[1])[None, :]).sum(axis=1)
+    """One integer per row for its tuple of blocks (the rank of the tuple: no overflow for any bank size)."""
+    if not idx.size:
+        return np.zeros(len(idx), dtype=int)
+    return np.unique(idx, axis=0, return_inverse=True)[1].reshape(-1)
 
 
 class BankProblem(Problem):
