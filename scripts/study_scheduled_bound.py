@@ -126,12 +126,7 @@ def fast_score(run: FollowerRun, ref_t: np.ndarray, ref_q: np.ndarray, rate_out:
     if edge:  # not unimodal after all: the full search
         err = errors(lags)
         k = int(np.argmin(err))
-    best = lags[k]
-    if 0 < k < len(lags) - 1:
-        e0, e1, e2 = err[k - 1 : k + 2]
-        denom = e0 - 2 * e1 + e2
-        if denom > 0:
-            best = lags[k] + 0.5 * step * (e0 - e2) / denom
+    best = metrics.refined_minimum(lags, err, k, step)
     return {
         "mav": metrics.mav(y, dt),
         "jerk_rms": metrics.jerk_rms(y, dt),

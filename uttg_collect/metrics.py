@@ -58,19 +58,25 @@ def latency(
 
     ``ref_t`` should already be restricted to samples whose ``t + max_lag`` lies inside the output.
     """
-    lags = np.arange(0.0, max_lag + 0.5 * step, step)
+    lags: FloatArray = np.arange(0.0, max_lag + 0.5 * step, step, dtype=float)
     errors = np.array([tracking_error_at_lag(out_t, out_q, ref_t, ref_q, float(lag)).mean() for lag in lags])
-    k = int(np.argmin(errors))
-    best = lags[k]
-    if 0 < k < len(lags) - 1:
-        e0, e1, e2 = errors[k - 1 : k + 2]
-        denom = e0 - 2 * e1 + e2
-        if denom > 0:
-            best = lags[k] + 0.5 * step * (e0 - e2) / denom
+    best = refined_minimum(lags, errors, int(np.argmin(errors)), step)
     at_best = tracking_error_at_lag(out_t, out_q, ref_t, ref_q, float(best))
     return LatencyResult(
         latency=float(best), error=float(at_best.mean()), max_error=float(at_best.max()), error_lag0=float(errors[0])
     )
+
+
+def refined_minimum(lags: FloatArray, errors: FloatArray, k: int, step: float) -> float:
+    """The lag of the minimum ``errors[k]`` on the regular grid ``lags`` (spacing ``step``), refined by the
+    parabola through it and its two neighbours (the grid point itself at an end or where the curve is flat)."""
+    best = float(lags[k])
+    if 0 < k < len(lags) - 1:
+        e0, e1, e2 = errors[k - 1 : k + 2]
+        denom = e0 - 2 * e1 + e2
+        if denom > 0:
+            best += float(0.5 * step * (e0 - e2) / denom)
+    return best
 
 
 def feasible_samples(ref_t: FloatArray, ref_q: FloatArray, velocity: FloatArray, acceleration: FloatArray) -> BoolArray:
