@@ -5,7 +5,7 @@ the normal time-sharing policy its wake-up then waits for their time slices (mea
 load ~3: p99 send lateness 4 ms at 210 Hz). A real-time policy (``SCHED_FIFO``) runs it as soon as it wakes,
 which is what robot servo loops on Linux do (ros2_control, libfranka). It needs ``CAP_SYS_NICE`` or an
 ``rtprio`` limit (``/etc/security/limits.conf``); without them the servo runs at normal priority and says so
-once. The thread sleeps until each tick and spins only its last fraction of a millisecond, so it cannot
+when it starts. The thread sleeps until each tick and spins only its last fraction of a millisecond, so it cannot
 starve the machine.
 
 Only the servo thread: a real-time planner process, which plans in bursts of milliseconds, preempts the

@@ -76,7 +76,7 @@ class WallClockDriver:
         self.clock = clock or WallClock()
         self.max_lag_ticks = max_lag_ticks
         self.wants_realtime = realtime
-        #: whether the servo thread runs at real-time priority (None until it starts)
+        #: whether the current servo thread runs at real-time priority (None until one starts)
         self.realtime: bool | None = None
         self._lock = threading.Lock()  # the source and input stage: input thread vs episode starts
         self._stop = threading.Event()
@@ -117,8 +117,8 @@ class WallClockDriver:
 
     def _servo(self, on_tick: OnTick) -> None:
         p, board, dt = self.pipeline, self.planner.board, self.dt
-        if self.realtime is None:
-            self.realtime = self.wants_realtime and make_servo_realtime()
+        # every start() runs a new servo thread (uttg-record: one per episode), so each one asks
+        self.realtime = self.wants_realtime and make_servo_realtime()
         k = self._k0
         while not self._stop.is_set():
             t = k * dt

@@ -32,7 +32,7 @@ class GeneratorSettings:
     #: slack for slow re-plans and a busy machine [ms]
     lookahead_ms: float = 20.0
     #: wall clock: run the servo thread at real-time priority (SCHED_FIFO) where the OS allows it (root,
-    #: CAP_SYS_NICE or an rtprio limit); otherwise it runs at normal priority, logged once
+    #: CAP_SYS_NICE or an rtprio limit); otherwise it runs at normal priority and the log says why
     realtime: bool = True
 
     def __post_init__(self) -> None:
