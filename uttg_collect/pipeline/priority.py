@@ -11,7 +11,8 @@ starve the machine.
 Only the servo thread: a real-time planner process, which plans in bursts of milliseconds, preempts the
 normal-priority threads that hold the servo's GIL and delays the servo instead (measured, 20 s at 200 Hz,
 two interleaved rounds: ``uttg-record`` p99 0.36–0.45 ms with the servo alone real-time, 0.44–1.55 ms and a
-58 ms stall with the planner real-time too, 0.73–0.87 ms with neither; see docs/recording.md).
+58 ms stall with the planner real-time too, 0.73–0.87 ms with neither, the first 12 s of each run real-time;
+with every episode's servo real-time, 0.21–0.29 ms: docs/recording.md).
 """
 
 from __future__ import annotations
