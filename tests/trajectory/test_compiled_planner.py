@@ -168,3 +168,17 @@ def test_real_roots_find_every_sign_change_inside_the_interval(roots: list[float
         for r in distinct:
             assert np.min(np.abs(found - r)) < 1e-6
     assert np.all((found > 0.0) & (found < 1.0))
+
+
+def test_a_plan_from_just_beyond_a_limit_may_not_go_further_out() -> None:
+    """Start at the upper limit plus the round-off tolerance, held targets 0.5e-9 further: out of range for the
+    compiled and the numpy planner alike (a tolerance added on top of the start let such plans ratchet out)."""
+    lim = ALOHA_LIKE
+    q0 = lim.upper - np.array([0.0, 0.1, 0.1, 0.1])
+    q0[0] += 1e-9
+    targets = np.tile(q0, (3, 1))
+    targets[:, 0] += 0.5e-9
+    request = PlanRequest(0.0, q0, np.zeros(4), np.zeros(4), np.array([0.04, 0.08, 0.12]), targets, np.ones(3))
+    plan = build_plan(request, lim, 0.5, 0.04)
+    assert plan.feasible and not plan.in_range
+    _assert_same_plan(request, lim, 0.5, 0.04)

@@ -173,3 +173,35 @@ def test_grid_predictor_compensates_a_constant_transport_delay():
     plain, predicted = "uttg-rapid:grid_periods=1.5:points=1:tick=0", "uttg-smooth"
     for method, extra in ((plain, 0.08), (predicted, 0.0)):
         assert _lag_under_delay(method, 0.08) - _lag_under_delay(method, 0.0) == pytest.approx(extra, abs=3e-3)
+
+
+@pytest.mark.parametrize("method", ["uttg-rapid", "uttg-rapid+kf", "uttg-fast"])
+def test_a_jump_move_is_re_aimed_by_the_next_target(method):
+    """A jump starts a synchronized quintic to the target; when the operator is already elsewhere one input
+    later (an IK flip undone), the move turns toward the new target from its exact state instead of running
+    to the stale one first."""
+    lim = bounded_limits()
+    follower = make_follower(method, lim, 30.0, 200.0)
+    start = np.zeros(3)
+    events = [(k / 30.0, start) for k in range(30)]
+    events.append((1.0, np.array([1.2, 0.0, 0.0])))  # a jump that takes the quintic ~1 s ...
+    events += [(1.0 + k / 30.0, start) for k in range(1, 60)]  # ... undone one input period later
+    follower.reset(0.0, start)
+    times, states = drive(follower, events, 3.0)
+    assert_feasible_and_c2(states, 1e-3, lim)
+    # Without the re-aim the output reaches 1.2 rad and is still away at 3 s; with it, it turns once the undo
+    # arrives (33 ms into the move). A constant-velocity predictor extrapolates the outlier for a while (up to
+    # 0.28 rad either way), the plain spline hardly moves (1.2 mrad).
+    excursion = np.abs(states[:, 0, 0]).max()
+    assert excursion < (0.3 if "kf" in method or "fast" in method else 0.01)
+    settled = times > 2.2
+    assert np.allclose(states[settled, 0], 0.0, atol=1e-3)
+
+
+def test_the_allowed_range_does_not_widen_an_out_of_range_start_further():
+    """A plan may end within the round-off tolerance beyond a limit; a re-plan from there may stay that far out
+    but not add another tolerance on top, or a joint re-planned every tick at its limit creeps out of range."""
+    lim = bounded_limits()
+    lower, upper = lim.allowed_range(np.array([1.5 + 1e-9, 1.5 + 1e-3, 0.0]))
+    assert upper.tolist() == [1.5 + 1e-9, 1.5 + 1e-3, 1.5 + 1e-9]
+    assert lower.tolist() == [-1.5 - 1e-9] * 3

@@ -150,6 +150,7 @@ class OnlineGenerator(Follower):
         self._renewal_knot = np.inf
         self._last_plan_t = -np.inf
         self._hold: FloatArray | None = None
+        self._move_target: FloatArray | None = None  # where the running quintic move stops (None: a spline runs)
         # One Euro filter on the samples (its output is used only when adaptive_min_cutoff is set; its speed
         # estimate also serves lead_speed)
         self._euro = OneEuroFilter(config.adaptive_min_cutoff or 1.0, config.adaptive_beta, config.adaptive_d_cutoff)
@@ -162,6 +163,7 @@ class OnlineGenerator(Follower):
         self._newest = None
         self._fresh = False
         self._chasing = False
+        self._move_target = None
         self._renewal = np.inf
         self._last_plan_t = -np.inf
         self._euro.reset()
@@ -242,6 +244,7 @@ class OnlineGenerator(Follower):
         else:
             self._plan = move
         self._chasing = False  # the quintic ends exactly at the target
+        self._move_target = target
         self._renewal = self._plan.end_time
         self._last_plan_t = t
         self.stats.plans += 1
@@ -297,8 +300,10 @@ class OnlineGenerator(Follower):
     def _advance_rapid(self, t: float) -> None:
         """Receding horizon: knots at t + k T_in; the newest input (or its prediction) wins."""
         cfg = self.config
-        if t < self._renewal:  # the start-up move is still running; the newest input waits
-            return
+        if t < self._renewal:  # a quintic move runs: only a new target re-aims it (from its exact state, below)
+            if not self._fresh or self._newest is None or np.array_equal(self._newest[1], self._move_target):
+                return
+            self._renewal = t
         if not self._fresh and (not cfg.replan_every_tick or t - self._last_plan_t < cfg.output_period - 1e-9):
             return
         self._fresh = False
@@ -390,6 +395,7 @@ class OnlineGenerator(Follower):
         self.stats.plans += 1
         if built.feasible and built.in_range:
             self._plan = built.trajectory
+            self._move_target = None
             self._renewal_knot = float(built.knot_times[0])
             return PlanOutcome.SWITCHED
         if built.feasible:
@@ -406,6 +412,7 @@ class OnlineGenerator(Follower):
                 *move.position_range(), request.q
             ):
                 self._plan = move
+                self._move_target = request.targets[0]
                 self._renewal = move.end_time
                 return PlanOutcome.MOVED
         self.rejected_plans += 1

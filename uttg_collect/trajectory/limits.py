@@ -162,9 +162,13 @@ class JointLimits:
         return bool(np.all(lo >= lower) and np.all(hi <= upper))
 
     def allowed_range(self, start: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
-        """Per-joint bounds a motion from ``start`` may reach: the limits widened to ``start`` and by
-        ``POSITION_TOLERANCE`` (the bounds ``contains_range`` checks against)."""
-        lower, upper = self.lower, self.upper
+        """Per-joint bounds a motion from ``start`` may reach (the bounds ``contains_range`` checks against):
+        the limits widened by ``POSITION_TOLERANCE``, and to ``start`` where it lies further out.
+
+        The tolerance is not added on top of an out-of-range start: a plan may end 1e-9 out, and if each
+        re-plan from there could go 1e-9 further, a joint re-planned every tick at its limit would creep out.
+        """
+        lower, upper = self.lower - POSITION_TOLERANCE, self.upper + POSITION_TOLERANCE
         if start is not None:
             lower, upper = np.minimum(lower, start), np.maximum(upper, start)
-        return lower - POSITION_TOLERANCE, upper + POSITION_TOLERANCE
+        return lower, upper
