@@ -23,6 +23,11 @@ the fits on a frontier or behind a verdict are scored with ``uttg_collect.evalua
 The weights are fitted on the episodes they are scored on, so the frontier is optimistic. One Euro + linear
 runs through the benchmark on the same episodes.
 
+``--speed causal`` replaces the oracle by an estimate from the input samples the filter has at the tick (the
+samples up to k = n // R, no later one): |backward difference| through a one-sided exponential (``ema``), the
+same with a fast attack and a slow release (``ar``), or One Euro's speed estimate (``euro``). The nodes are
+placed on the estimated speed as the oracle's are on its own. That bank is a method one could run.
+
     uv run python scripts/study_scheduled_bound.py --input <recordings.npz> --rate-in 25 --classes 1,3,5 \\
         --schedule hard,soft --json bound_25.json --png docs/bound_scheduled_25.png
 """
@@ -35,7 +40,7 @@ import math
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 # the Grams are many small products: BLAS threads cost more than they bring (10-30x here), and the study shares
@@ -88,6 +93,68 @@ def oracle_speed(ep: Episode, ticks: np.ndarray, smooth_ms: float = 0.0) -> np.n
 
         v = gaussian_filter1d(v, 1e-3 * smooth_ms / float(np.median(np.diff(ep.times))), axis=0, mode="nearest")
     return np.column_stack([np.interp(ticks, ep.times, v[:, j]) for j in range(v.shape[1])])
+
+
+@dataclass(frozen=True)
+class SpeedSource:
+    """Where a bank's schedule speed comes from: the oracle (``kind="oracle"``, Gaussian ``sigma_ms``, centred) or
+    an estimate from the input samples the up-sampler has at the tick (causal).
+
+    Causal kinds: ``ema``, |backward difference of the samples| through a one-sided exponential (time constant
+    ``tau_ms``); ``ar``, the same with attack ``tau_ms`` while the difference is above the estimate and release
+    ``release_ms`` below it (rises fast, decays slowly: a move is seen early, a stop late); ``euro``, |dx_hat| of
+    :class:`OneEuroFilter` (``min_cutoff``, ``beta``, ``d_cutoff``) fed the samples.
+    """
+
+    kind: str = "oracle"
+    sigma_ms: float = 0.0
+    tau_ms: float = 0.0
+    release_ms: float = 0.0
+    min_cutoff: float = 1.0
+    beta: float = 64.0
+    d_cutoff: float = 1.0
+
+    @property
+    def causal(self) -> bool:
+        return self.kind != "oracle"
+
+    @property
+    def label(self) -> str:
+        """Appended to the bank label ("" for the oracle, so the oracle banks keep their names)."""
+        if self.kind == "ema":
+            return f", ema {self.tau_ms:g} ms"
+        if self.kind == "ar":
+            return f", ar {self.tau_ms:g}/{self.release_ms:g} ms"
+        if self.kind == "euro":
+            return f", One Euro dx {self.min_cutoff:g}/{self.beta:g}/{self.d_cutoff:g}"
+        return ""
+
+
+def causal_speed(stamps: np.ndarray, values: np.ndarray, source: SpeedSource) -> np.ndarray:
+    """(K, J) speed estimate after each input sample k, from samples 0..k only (0 at the first sample: the
+    history before it is taken at rest, as the filters' is)."""
+    if source.kind == "euro":
+        from uttg_collect.trajectory.one_euro import OneEuroFilter
+
+        euro = OneEuroFilter(source.min_cutoff, source.beta, source.d_cutoff)
+        out = np.zeros(values.shape)
+        for k, (t, x) in enumerate(zip(stamps, values)):
+            euro(float(t), x)
+            out[k] = np.abs(euro.speed)
+        return out
+    if source.kind not in ("ema", "ar"):
+        raise ValueError(f"not a causal speed estimator: {source.kind!r}")
+    dt = np.diff(stamps)
+    diff = np.vstack([np.zeros((1, values.shape[1])), np.abs(np.diff(values, axis=0)) / dt[:, None]])
+    attack = 1.0 - np.exp(-np.r_[0.0, dt] / (1e-3 * source.tau_ms))
+    release = attack if source.kind == "ema" else 1.0 - np.exp(-np.r_[0.0, dt] / (1e-3 * source.release_ms))
+    out = np.zeros(values.shape)
+    est = np.zeros(values.shape[1])
+    for k in range(len(values)):
+        a = np.where(diff[k] > est, attack[k], release[k])
+        est = est + a * (diff[k] - est)
+        out[k] = est
+    return out
 
 
 def fast_score(run: FollowerRun, ref_t: np.ndarray, ref_q: np.ndarray, rate_out: float, joints: np.ndarray) -> dict:
@@ -208,10 +275,10 @@ class BankProblem(Problem):
         self.joints = joints
         # the dense LTI regressors are not needed: the bank's terms are built from the input history
         self.items = [(ep, s, t, x.shape[0], ref, valid) for ep, s, t, x, ref, valid in self.items]
-        self._speeds: dict[float, list[np.ndarray]] = {}
+        self._speeds: dict[SpeedSource, list[np.ndarray]] = {}
         self.edges: list[float] = []
         self.soft = False
-        self.smooth_ms = 0.0
+        self.source = SpeedSource()
         self._terms: dict[tuple, Term] = {}
         self._grams: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -219,29 +286,39 @@ class BankProblem(Problem):
     def classes(self) -> int:
         return len(self.edges) + 1
 
-    def oracle(self, smooth_ms: float) -> list[np.ndarray]:
-        """Per episode (M, J_all): the oracle speed at each output tick (Gaussian sigma ``smooth_ms``), cached."""
-        if smooth_ms not in self._speeds:
-            self._speeds[smooth_ms] = [
-                oracle_speed(ep, float(stream.stamps[0]) + np.arange(int(m)) / self.rate_out, smooth_ms)
-                for ep, stream, _, m, _, _ in self.items
-            ]
-        return self._speeds[smooth_ms]
+    def speed_of(self, source: SpeedSource) -> list[np.ndarray]:
+        """Per episode (M, J_all): the schedule speed at each output tick, cached.
+
+        A causal estimate at tick n = k*R + p is the one after input sample k = n // R, the newest sample the
+        filter has at that tick (its history row ``h[n // R]``), so no later sample enters it.
+        """
+        if source not in self._speeds:
+            if source.causal:
+                self._speeds[source] = [
+                    causal_speed(stream.stamps, stream.values, source)[np.arange(int(m)) // self.ratio]
+                    for _, stream, _, m, _, _ in self.items
+                ]
+            else:
+                self._speeds[source] = [
+                    oracle_speed(ep, float(stream.stamps[0]) + np.arange(int(m)) / self.rate_out, source.sigma_ms)
+                    for ep, stream, _, m, _, _ in self.items
+                ]
+        return self._speeds[source]
 
     @property
     def speeds(self) -> list[np.ndarray]:
-        return self.oracle(self.smooth_ms)
+        return self.speed_of(self.source)
 
-    def pooled(self, smooth_ms: float) -> np.ndarray:
-        """All arm-joint oracle speeds of all ticks, flat."""
-        return np.concatenate([s[:, self.joints].reshape(-1) for s in self.oracle(smooth_ms)])
+    def pooled(self, source: SpeedSource) -> np.ndarray:
+        """All arm-joint schedule speeds of all ticks, flat."""
+        return np.concatenate([s[:, self.joints].reshape(-1) for s in self.speed_of(source)])
 
-    def set_edges(self, edges: list[float], soft: bool = False, smooth_ms: float = 0.0) -> None:
-        """Switch the bank to these speed-bin edges (rad/s), hard bins or soft (blended) nodes, and the oracle
-        speed's smoothing."""
+    def set_edges(self, edges: list[float], soft: bool = False, source: SpeedSource | None = None) -> None:
+        """Switch the bank to these speed-bin edges (rad/s), hard bins or soft (blended) nodes, and the source of
+        its speed (default: the raw oracle)."""
         self.edges = sorted(edges)
         self.soft = soft and len(self.edges) > 0
-        self.smooth_ms = smooth_ms if self.edges else 0.0
+        self.source = source if (source is not None and self.edges) else SpeedSource()
         pooled = np.concatenate([s[:, self.joints].reshape(-1) for s in self.speeds])
         members = self.members(pooled)  # (N, C)
         mean = (members * pooled[:, None]).sum(axis=0) / np.maximum(members.sum(axis=0), 1e-12)
@@ -277,7 +354,7 @@ class BankProblem(Problem):
         return cls * self.ratio + phase[:, None, None], share
 
     def key(self, kind: str, delay_steps: int = 0) -> tuple:
-        return (tuple(self.edges), self.soft, self.smooth_ms, kind, delay_steps if kind == "track" else 0)
+        return (tuple(self.edges), self.soft, self.source, kind, delay_steps if kind == "track" else 0)
 
     def term(self, kind: str, delay_steps: int = 0) -> Term:
         """The acceleration, jerk or tracking (at ``delay_steps``) term of the current bank, built once."""
@@ -553,6 +630,27 @@ def floats(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x.strip()]
 
 
+def causal_sources(args: argparse.Namespace) -> list[SpeedSource]:
+    """The causal speed estimators of ``--speed-estimator`` and their parameters, one bank each."""
+    out = []
+    for kind in (x.strip() for x in args.speed_estimator.split(",") if x.strip()):
+        if kind == "ema":
+            out += [SpeedSource("ema", tau_ms=t) for t in floats(args.speed_tau_ms)]
+        elif kind == "ar":
+            out += [
+                SpeedSource("ar", tau_ms=t, release_ms=r)
+                for t in floats(args.speed_tau_ms)
+                for r in floats(args.speed_release_ms)
+            ]
+        elif kind == "euro":
+            for spec in (x for x in args.speed_euro.split(",") if x.strip()):
+                params = {k: float(v) for k, v in (kv.split("=") for kv in spec.split(":"))}
+                out.append(SpeedSource("euro", **params))
+        else:
+            raise SystemExit(f"--speed-estimator: unknown estimator {kind!r} (ema, ar, euro)")
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--input", type=Path, help="joint recording .npz (timestamp, action, ...)")
@@ -579,6 +677,27 @@ def main() -> int:
         type=float,
         default=400.0,
         help="Gaussian sigma of the soft banks' oracle speed (centred: the oracle sees the motion around the tick)",
+    )
+    parser.add_argument(
+        "--speed",
+        choices=("oracle", "causal"),
+        default="oracle",
+        help="schedule speed: the oracle's (true, look-ahead) or an estimate from the input samples at the tick",
+    )
+    parser.add_argument(
+        "--speed-estimator",
+        default="ema",
+        help="causal estimators to sweep, one bank each: ema (|backward difference|, one-sided exponential), "
+        "ar (the same, attack --speed-tau-ms, release --speed-release-ms), euro (One Euro's |dx_hat|)",
+    )
+    parser.add_argument(
+        "--speed-tau-ms", default="80", help="ema time constants / ar attack time constants [ms], one bank each"
+    )
+    parser.add_argument("--speed-release-ms", default="320", help="ar release time constants [ms], one bank each")
+    parser.add_argument(
+        "--speed-euro",
+        default="min_cutoff=1:beta=64",
+        help="One Euro settings of the euro estimator (d_cutoff 1 Hz unless given), comma-separated, one bank each",
     )
     parser.add_argument("--delays-ms", default=None, help="design delays (default 0 .. 2.5 input periods)")
     parser.add_argument("--betas", default="1e4,1e5,1e6,1e7,1e8")
@@ -628,23 +747,26 @@ def main() -> int:
     delays = (
         floats(args.delays_ms) if args.delays_ms else [step_ms * s for s in range(int(2.5 * period_ms / step_ms) + 1)]
     )
-    banks: dict[str, tuple[list[float], bool, float]] = {}  # label -> (edges, soft, speed smoothing ms)
+    causal = causal_sources(args) if args.speed == "causal" else []
+    banks: dict[str, tuple[list[float], bool, SpeedSource]] = {}  # label -> (edges, soft, speed source)
     for c in (int(x) for x in args.classes.split(",")):
         for schedule in args.schedule.split(","):
             soft = schedule == "soft"
-            smooth = args.soft_smooth_ms if soft else args.hard_smooth_ms
-            if c == 1:
-                edges = []
-            else:
-                edges = floats(args.speed_edges) if args.speed_edges else default_edges(prob.pooled(smooth), c)
-            label = ("LTI" if not edges else f"{len(edges) + 1} {schedule}") + args.tag
-            banks.setdefault(label, (edges, soft and bool(edges), smooth if edges else 0.0))
+            oracle = SpeedSource(sigma_ms=args.soft_smooth_ms if soft else args.hard_smooth_ms)
+            for source in causal or [oracle]:
+                if c == 1:
+                    edges = []
+                else:  # causal: the nodes from the estimated speed, as the oracle's from its own
+                    edges = floats(args.speed_edges) if args.speed_edges else default_edges(prob.pooled(source), c)
+                label = ("LTI" if not edges else f"{len(edges) + 1} {schedule}{source.label}") + args.tag
+                banks.setdefault(label, (edges, soft and bool(edges), source if edges else SpeedSource()))
     shares = {}
-    for label, (edges, soft, smooth) in banks.items():
-        prob.set_edges(edges, soft, smooth)
-        shares[label] = prob.members(prob.pooled(smooth)).mean(axis=0)
+    for label, (edges, soft, source) in banks.items():
+        prob.set_edges(edges, soft, source)
+        shares[label] = prob.members(prob.pooled(prob.source)).mean(axis=0)
+        speed = f"speed sigma {source.sigma_ms:g} ms" if not source.causal else f"causal speed{source.label}"
         print(
-            f"{label}: edges {[round(x, 3) for x in edges]} rad/s (speed sigma {smooth:g} ms), "
+            f"{label}: edges {[round(x, 3) for x in edges]} rad/s ({speed}), "
             f"class shares {np.round(shares[label], 3).tolist()}"
         )
 
@@ -677,8 +799,8 @@ def main() -> int:
         f"{'bank':>7} {'D ms':>5} {'beta':>6} {'gamma':>6} {'irls':>4} {'pow':>4} {'MAVr':>6} {'jerkr':>6} "
         f"{'lat ms':>7} {'err mrad':>8}"
     )
-    for label, (edges, soft, smooth) in banks.items():
-        prob.set_edges(edges, soft, smooth)
+    for label, (edges, soft, source) in banks.items():
+        prob.set_edges(edges, soft, source)
         powers = floats(args.powers) if edges else [0.0]
         for d_ms in delays:
             steps = int(round(d_ms / step_ms))
@@ -691,7 +813,8 @@ def main() -> int:
                             bank=label,
                             classes=len(edges) + 1,
                             soft=soft,
-                            speed_sigma_ms=smooth,
+                            speed_sigma_ms=prob.source.sigma_ms,
+                            speed=asdict(prob.source),
                             edges=edges,
                             delay_ms=d_ms,
                             beta=beta,
@@ -725,7 +848,7 @@ def main() -> int:
             break
         for i in todo:
             r = rows[i]
-            prob.set_edges(r["edges"], r["soft"], r["speed_sigma_ms"])
+            prob.set_edges(r["edges"], r["soft"], SpeedSource(**r["speed"]))
             exact = prob.score_bank(fits[i], limits)
             deviation = max(deviation, abs(exact["latency_ms"] - r["latency_ms"]), abs(exact["mav"] - r["mav"]))
             r.update(exact, scored="score_run", screen_latency_ms=r["latency_ms"])
@@ -745,8 +868,14 @@ def main() -> int:
                     "linear": linear,
                     "one_euro": euro,
                     "banks": {
-                        k: {"edges": e, "soft": s, "speed_sigma_ms": sm, "shares": shares[k].tolist()}
-                        for k, (e, s, sm) in banks.items()
+                        k: {
+                            "edges": e,
+                            "soft": s,
+                            "speed_sigma_ms": src.sigma_ms,
+                            "speed": asdict(src),
+                            "shares": shares[k].tolist(),
+                        }
+                        for k, (e, s, src) in banks.items()
                     },
                     "taps": taps,
                     "rows": rows,
