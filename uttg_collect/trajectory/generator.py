@@ -301,7 +301,9 @@ class OnlineGenerator(Follower):
         """Receding horizon: knots at t + k T_in; the newest input (or its prediction) wins."""
         cfg = self.config
         if t < self._renewal:  # a quintic move runs: only a new target re-aims it (from its exact state, below)
-            if not self._fresh or self._newest is None or np.array_equal(self._newest[1], self._move_target):
+            if not self._fresh or self._newest is None or self._move_target is None:
+                return
+            if np.array_equal(self._newest[1], self._move_target):
                 return
             self._renewal = t
         if not self._fresh and (not cfg.replan_every_tick or t - self._last_plan_t < cfg.output_period - 1e-9):
