@@ -28,6 +28,16 @@ def test_mad_floor_keeps_uniform_datasets_quiet() -> None:
     assert robust_scale({0: 1.0, 1: 2.0}, "k", 3.5) is None  # too few episodes
 
 
+def test_a_rough_episode_does_not_widen_its_own_yardstick() -> None:
+    """Three episodes: against all three the MAD is the smaller of the two normal ones' deviations (0.26 in
+    log units here) and an episode twice as rough scores z 1.8; against the other two it scores 4.2."""
+    scale = robust_scale({0: 107.2, 1: 139.5, 2: 280.7}, "action_jerk_rms", 3.5)
+    assert scale is not None
+    assert scale.z[2] > 3.5 and scale.z[0] < 0 and scale.z[1] < 3.5
+    assert scale.others_median[2] == np.exp(np.mean(np.log([107.2, 139.5])))
+    assert 139.5 < scale.limit < 280.7  # the roughest episode's threshold, against the others
+
+
 def test_failed_and_unreadable_episodes_are_flagged_unless_kept() -> None:
     episodes = [_quality(0, 100), _quality(1, 100, success=False), EpisodeQuality(2, readable=False, problems=["x"])]
     assert sorted(flag_episodes(episodes, FlagRules())[0]) == [1, 2]

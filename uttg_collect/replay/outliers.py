@@ -5,6 +5,10 @@ logarithm of MAV and jerk RMS of the ``action`` column: smoothness figures are p
 multiplicatively, so the log makes "3x rougher" count the same in any dataset. Only the rough side is flagged
 (a smoother demo is no defect), and the MAD is floored (``MAD_FLOOR`` in log units, ~10 %) so a very uniform
 dataset - e.g. a scripted operator - does not flag an episode that is merely 20 % rougher.
+
+Each episode is scored against the *other* episodes (leave-one-out), so a rough episode cannot widen its own
+yardstick. With few episodes it would: of three, the MAD is the smaller of the other two's deviations, so an
+episode twice as rough as two that differ by 30 % would hide behind their spread (z 1.8 instead of 4.2).
 """
 
 from __future__ import annotations
@@ -32,13 +36,16 @@ class FlagRules:
 
 @dataclass
 class RobustScale:
-    """Median and (floored) MAD of the log of one figure; ``limit`` is the value at the z threshold."""
+    """Median and (floored) MAD of the log of one figure over all episodes; ``z`` of each episode against the
+    others, whose median is ``others_median``; ``limit``, the value the roughest episode had to exceed (its
+    threshold against the others: the line a histogram draws)."""
 
     key: str
     median: float
     mad: float
     limit: float
     z: dict[int, float] = field(default_factory=dict)
+    others_median: dict[int, float] = field(default_factory=dict)
 
 
 def robust_scale(values: dict[int, float | None], key: str, z_threshold: float) -> RobustScale | None:
@@ -46,12 +53,22 @@ def robust_scale(values: dict[int, float | None], key: str, z_threshold: float) 
     good = {i: float(v) for i, v in values.items() if v is not None and np.isfinite(v) and v > 0}
     if len(good) < MIN_EPISODES:
         return None
+    index = list(good)
     logs = np.log(np.array(list(good.values())))
-    median = float(np.median(logs))
-    mad = max(float(np.median(np.abs(logs - median))), MAD_FLOOR)
-    z = {i: 0.6745 * (np.log(v) - median) / mad for i, v in good.items()}
-    limit = float(np.exp(median + z_threshold * mad / 0.6745))
-    return RobustScale(key, float(np.exp(median)), mad, limit, z)
+
+    def centre_and_spread(values: np.ndarray) -> tuple[float, float]:
+        median = float(np.median(values))
+        return median, max(float(np.median(np.abs(values - median))), MAD_FLOOR)
+
+    median, mad = centre_and_spread(logs)
+    z, others_median, limits = {}, {}, {}
+    for k, i in enumerate(index):
+        centre, spread = centre_and_spread(np.delete(logs, k))
+        z[i] = 0.6745 * (logs[k] - centre) / spread
+        others_median[i] = float(np.exp(centre))
+        limits[i] = float(np.exp(centre + z_threshold * spread / 0.6745))
+    roughest = index[int(np.argmax(logs))]
+    return RobustScale(key, float(np.exp(median)), mad, limits[roughest], z, others_median)
 
 
 #: figures that must be 0 in an episode whose commands a robot could have been sent as they are
@@ -91,7 +108,10 @@ def flag_episodes(
             scale = scales.get(key)
             z = scale.z.get(q.index) if scale else None
             if scale is not None and z is not None and z > rules.z_threshold:
-                reasons.append(f"{label} outlier: {q.figures[key]:.3g} vs median {scale.median:.3g} (robust z {z:.1f})")
+                reference = scale.others_median[q.index]
+                reasons.append(
+                    f"{label} outlier: {q.figures[key]:.3g} vs the others' median {reference:.3g} (robust z {z:.1f})"
+                )
         if reasons:
             flags[q.index] = reasons
     return flags, scales
