@@ -91,6 +91,19 @@ def _transition(dt: float, order: int) -> FloatArray:
     return np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
 
 
+def _advanced(states: FloatArray, dt: float) -> FloatArray:
+    """``states @ F(dt).T`` for ``(J, order)`` joint states, written out joint by joint: a matrix product may
+    round differently for another number of rows, and a joint's numbers must not depend on how many joints
+    share the array (actuator groups share one predictor over the whole vector)."""
+    out = states.copy()
+    if states.shape[1] == 2:
+        out[:, 0] = states[:, 0] + dt * states[:, 1]
+    else:
+        out[:, 0] = states[:, 0] + dt * states[:, 1] + (0.5 * dt * dt) * states[:, 2]
+        out[:, 1] = states[:, 1] + dt * states[:, 2]
+    return out
+
+
 def _process_noise(dt: float, order: int, q_c: float) -> FloatArray:
     """Discretized continuous white-noise model (white acceleration for CV, white jerk for CA)."""
     if order == 2:
@@ -119,6 +132,10 @@ class KalmanPredictor:
         self.resets = 0
         self.reset()
 
+    def resized(self, num_joints: int) -> KalmanPredictor:
+        """A fresh predictor of this model for ``num_joints`` joints (one stage shared by actuator groups)."""
+        return KalmanPredictor(num_joints, self.config)
+
     def reset(self) -> None:
         self._t: float | None = None
         # the prediction as it stood when the newest sample came in: (stamp, state at that stamp)
@@ -135,9 +152,7 @@ class KalmanPredictor:
 
     def _shift(self, x: FloatArray, dt: float) -> FloatArray:
         """The state's polynomial re-expressed ``dt`` later (exact: a polynomial's Taylor shift), joint by joint."""
-        order = self.config.order
-        shifted = x.reshape(self.num_joints, order) @ _transition(dt, order).T
-        return shifted.reshape(-1, 1)
+        return _advanced(x.reshape(self.num_joints, self.config.order), dt).reshape(-1, 1)
 
     def update(self, t: float, q: FloatArray) -> None:
         cfg = self.config
@@ -167,7 +182,7 @@ class KalmanPredictor:
             # the shared covariance: prior, gain, posterior (the filter's own state stays zero: no innovation)
             self._filter.predict(F=transition, Q=_process_noise(dt, order, cfg.process_noise))
             self._filter.update(self._no_innovation)
-            states = self._state.reshape(self.num_joints, order) @ transition.T
+            states = _advanced(self._state.reshape(self.num_joints, order), dt)
             states += (q - states[:, 0])[:, None] * self._filter.K[:, 0]
             self._state = states.reshape(-1, 1)
         self._t = t

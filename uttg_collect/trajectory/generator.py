@@ -21,7 +21,7 @@ from __future__ import annotations
 import enum
 from collections import deque
 from dataclasses import dataclass
-from typing import Protocol, cast
+from typing import cast
 
 import numpy as np
 
@@ -30,6 +30,7 @@ from uttg_collect.trajectory.chained import ChainedTrajectory
 from uttg_collect.trajectory.compiled.arrays import c_floats
 from uttg_collect.trajectory.compiled.reach import within_reach
 from uttg_collect.trajectory.follower import Follower, State
+from uttg_collect.trajectory.input_stage import InputStage, MotionPredictor, SampleInput
 from uttg_collect.trajectory.limits import JointLimits
 from uttg_collect.trajectory.one_euro import OneEuroFilter
 from uttg_collect.trajectory.piecewise import GroupedPlan, PiecewisePolynomial, Trajectory
@@ -47,18 +48,6 @@ class PlanOutcome(enum.Enum):
     SWITCHED = "switched"  # a new spline plan runs from the switch instant
     MOVED = "moved"  # a quintic to the first target runs (the spline would have left the position limits)
     KEPT = "kept"  # no feasible plan: the running one continues to its rest
-
-
-class MotionPredictor(Protocol):
-    """What the generator needs from a predictor (``uttg_collect.predict`` implements it)."""
-
-    def reset(self) -> None: ...
-
-    def update(self, t: float, q: FloatArray) -> None: ...
-
-    def predict(self, t: float, now: float | None = None) -> FloatArray | None:
-        """Predicted target at absolute time ``t`` as known at time ``now``, or None while not ready."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -138,7 +127,6 @@ class OnlineGenerator(Follower):
     def __init__(self, limits: JointLimits, config: GeneratorConfig, predictor: MotionPredictor | None = None) -> None:
         super().__init__(limits)
         self.config = config
-        self.predictor = predictor
         self.rejected_plans = 0
         self._plan: Trajectory | None = None
         self._queue: deque[tuple[float, FloatArray]] = deque()
@@ -151,9 +139,22 @@ class OnlineGenerator(Follower):
         self._last_plan_t = -np.inf
         self._hold: FloatArray | None = None
         self._move_target: FloatArray | None = None  # where the running quintic move stops (None: a spline runs)
-        # One Euro filter on the samples (its output is used only when adaptive_min_cutoff is set; its speed
-        # estimate also serves lead_speed)
-        self._euro = OneEuroFilter(config.adaptive_min_cutoff or 1.0, config.adaptive_beta, config.adaptive_d_cutoff)
+        # One Euro on the samples (its output is used only when adaptive_min_cutoff is set; its speed estimate
+        # also serves lead_speed), then the predictor; actuator groups share one (``use_input``)
+        self.input: SampleInput = InputStage(
+            OneEuroFilter(config.adaptive_min_cutoff or 1.0, config.adaptive_beta, config.adaptive_d_cutoff),
+            predictor,
+            smooth=config.adaptive_min_cutoff is not None,
+            track_speed=config.lead_speed is not None,
+        )
+
+    @property
+    def predictor(self) -> MotionPredictor | None:
+        return self.input.predictor
+
+    def use_input(self, source: SampleInput) -> None:
+        """Read the samples from ``source`` (e.g. this group's columns of a stage shared by all groups)."""
+        self.input = source
 
     # -- Follower hooks -------------------------------------------------------------------------
     def _reset(self, t: float, q: FloatArray) -> None:
@@ -166,17 +167,10 @@ class OnlineGenerator(Follower):
         self._move_target = None
         self._renewal = np.inf
         self._last_plan_t = -np.inf
-        self._euro.reset()
-        if self.predictor is not None:
-            self.predictor.reset()
+        self.input.reset()
 
     def _push(self, t: float, q: FloatArray) -> None:
-        if self.config.adaptive_min_cutoff is not None or self.config.lead_speed is not None:
-            filtered = self._euro(t, q)
-            if self.config.adaptive_min_cutoff is not None:
-                q = filtered  # a convex combination of clipped samples: within the position limits
-        if self.predictor is not None:
-            self.predictor.update(t, q)
+        q = self.input.update(t, q)
         self._newest = (t, q)
         self._newest_arrival = max(self._last_time, t)  # the latest output time the generator has seen
         self._fresh = True
@@ -341,7 +335,7 @@ class OnlineGenerator(Follower):
                 at = tk + cfg.horizon - cfg.spacing
             predicted = self._prediction(t, at)
             if predicted is not None and cfg.lead_speed is not None:
-                predicted = newest + lead_factor(self._euro.speed, cfg.lead_speed) * (predicted - newest)
+                predicted = newest + lead_factor(self.input.speed, cfg.lead_speed) * (predicted - newest)
             targets[k] = newest if predicted is None else predicted
         q, qd, qdd = self._plan.state(t)
         if self._is_jump(q, newest):
@@ -372,12 +366,12 @@ class OnlineGenerator(Follower):
 
     # -- shared -----------------------------------------------------------------------------------
     def _prediction(self, now: float, at: float) -> FloatArray | None:
-        if self.predictor is None or self._newest is None:
+        if self.input.predictor is None or self._newest is None:
             return None
         # Stale = no input *arrived* for a while (a constant transport delay is not staleness).
         if now - self._newest_arrival > self.config.stale_periods * self.config.input_period:
             return None
-        predicted = self.predictor.predict(at, now)
+        predicted = self.input.predict(at, now)
         if predicted is None or not np.all(np.isfinite(predicted)):
             return None
         return self.limits.clip_position(predicted)[0]
