@@ -71,7 +71,7 @@ def recorded_dataset(tmp_path_factory) -> Path:
             "--source.path",
             str(demo),
             "--source.rate_hz",
-            "25",
+            "5",
             "--generator.method",
             "zoh",
             *COMMON,
