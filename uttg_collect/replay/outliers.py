@@ -61,14 +61,15 @@ def robust_scale(values: dict[int, float | None], key: str, z_threshold: float) 
         return median, max(float(np.median(np.abs(values - median))), MAD_FLOOR)
 
     median, mad = centre_and_spread(logs)
-    z, others_median, limits = {}, {}, {}
+    roughest = int(np.argmax(logs))
+    z, others_median, limit = {}, {}, np.inf
     for k, i in enumerate(index):
         centre, spread = centre_and_spread(np.delete(logs, k))
         z[i] = 0.6745 * (logs[k] - centre) / spread
         others_median[i] = float(np.exp(centre))
-        limits[i] = float(np.exp(centre + z_threshold * spread / 0.6745))
-    roughest = index[int(np.argmax(logs))]
-    return RobustScale(key, float(np.exp(median)), mad, limits[roughest], z, others_median)
+        if k == roughest:
+            limit = float(np.exp(centre + z_threshold * spread / 0.6745))
+    return RobustScale(key, float(np.exp(median)), mad, limit, z, others_median)
 
 
 #: figures that must be 0 in an episode whose commands a robot could have been sent as they are

@@ -59,14 +59,10 @@ class InputStage:
         track_speed: bool,
     ) -> None:
         self.euro = euro
-        self._predictor = predictor
+        self.predictor = predictor
         self.smooth = smooth  # the planner gets the filtered sample
         self.track_speed = track_speed  # the filter runs for its speed estimate alone
         self.sample: FloatArray | None = None  # the newest sample as the planner gets it
-
-    @property
-    def predictor(self) -> MotionPredictor | None:
-        return self._predictor
 
     @property
     def speed(self) -> FloatArray | float:
@@ -76,13 +72,13 @@ class InputStage:
     def resized(self, num_joints: int) -> InputStage:
         """The same filters, fresh, for ``num_joints`` joints."""
         euro = OneEuroFilter(self.euro.min_cutoff, self.euro.beta, self.euro.d_cutoff)
-        predictor = None if self._predictor is None else self._predictor.resized(num_joints)
+        predictor = None if self.predictor is None else self.predictor.resized(num_joints)
         return InputStage(euro, predictor, self.smooth, self.track_speed)
 
     def reset(self) -> None:
         self.euro.reset()
-        if self._predictor is not None:
-            self._predictor.reset()
+        if self.predictor is not None:
+            self.predictor.reset()
         self.sample = None
 
     def update(self, t: float, q: FloatArray) -> FloatArray:
@@ -91,13 +87,13 @@ class InputStage:
             filtered = self.euro(t, q)
             if self.smooth:
                 q = filtered  # a convex combination of clipped samples: within the position limits
-        if self._predictor is not None:
-            self._predictor.update(t, q)
+        if self.predictor is not None:
+            self.predictor.update(t, q)
         self.sample = q
         return q
 
     def predict(self, at: float, now: float) -> FloatArray | None:
-        return None if self._predictor is None else self._predictor.predict(at, now)
+        return None if self.predictor is None else self.predictor.predict(at, now)
 
 
 class GroupInput:

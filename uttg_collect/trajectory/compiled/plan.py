@@ -181,7 +181,7 @@ def build_plan(
     lower = np.empty(joints)
     upper = np.empty(joints)
     for j in range(joints):
-        lower[j] = min(terms[LOWER, j] - POSITION_TOLERANCE, q[j])  # as LimitSet.allowed_range
+        lower[j] = min(terms[LOWER, j] - POSITION_TOLERANCE, q[j])  # as JointLimits.allowed_range
         upper[j] = max(terms[UPPER, j] + POSITION_TOLERANCE, q[j])
     in_range = status == OK and stays_within(dt, values, b, accelerations, jerk, lower, upper)
     return status, worst, times, values, accelerations, dt, b, jerk, absolute, in_range, iterations
